@@ -7,6 +7,7 @@ Subcommands, each a thin adapter onto the stage that does the work::
     edtest plan validate testplans/ccbc_bus.yaml
     edtest plan schema
     edtest cycles            (the built-in cycle library with its statistics)
+    edtest sweep testplans/sweeps/bus_payload_ratio.yaml [--scheduler ADDRESS]
 
 Exit codes: 0 success, 1 a check failed or the run was aborted, 2 bad command line (argparse),
 4 bad input (plan, vehicle file, cycle, bench spec), with one line naming file, line and field.
@@ -112,6 +113,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("cycles", help="list the built-in driving cycles with their statistics")
     p.set_defaults(func=_cycles)
+
+    from edtest.sweep.cli import add_parser as add_sweep
+
+    add_sweep(sub)
     return parser
 
 

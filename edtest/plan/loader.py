@@ -203,11 +203,14 @@ def _validate_cycle(data: dict[str, Any], marks: Marks, plan: Path, files: dict[
             errors.append(PlanError(error.message, file=error.file, line=error.line, field=error.field))
 
 
-def _prepare(path: Path) -> tuple[dict[str, Any], PlanSource, list[PlanError]]:
+def _prepare(path: Path, overrides: tuple[dict[str, Any], Marks] | None = None
+             ) -> tuple[dict[str, Any], PlanSource, list[PlanError]]:
     """Read a plan, merge its vehicle file and systems, resolve files, validate its checks."""
     plan_file = read_yaml(path, what="plan")
     files: dict[str, Path] = {}
     data, marks = _with_vehicle_file(plan_file.data, plan_file.marks, path, files)
+    if overrides is not None:  # a sweep's variant: its values (and their marks) win
+        data, marks = merge(data, marks, overrides[0], overrides[1])
     data, marks = _with_systems(data, marks)
     errors: list[PlanError] = []
     _validate_cycle(data, marks, path, files, errors)
@@ -225,13 +228,17 @@ def _prepare(path: Path) -> tuple[dict[str, Any], PlanSource, list[PlanError]]:
     return data, source, errors
 
 
-def load_plan(path: str | Path) -> Plan:
+def load_plan(path: str | Path, overrides: tuple[dict[str, Any], Marks] | None = None) -> Plan:
     """Load, validate and cross-check a test plan.
 
     Parameters
     ----------
     path
         The plan YAML.
+    overrides
+        ``(data, marks)`` merged over the plan (after its vehicle file) before validation: a
+        sweep's variant. Errors in those values name the file and line their marks give, and
+        file paths among them resolve relative to that file.
 
     Returns
     -------
@@ -244,7 +251,7 @@ def load_plan(path: str | Path) -> Plan:
         One line per problem: ``plan.yaml:42 vehicle.curb_mass_kg: expected a number > 0, got -5``.
     """
     path = Path(path)
-    data, source, errors = _prepare(path)
+    data, source, errors = _prepare(path, overrides)
     plan: Plan | None = None
     try:
         plan = Plan.model_validate(data)

@@ -12,6 +12,7 @@ Data from two files can be merged (a vehicle file under a plan's own sections) w
 
 from __future__ import annotations
 
+import copy
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -113,6 +114,11 @@ def read_yaml(path: Path, *, what: str = "plan") -> YamlFile:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as error:
         raise PlanError(f"not UTF-8 text (byte {error.start})", file=path) from None
+    sha256 = hashlib.sha256(raw).hexdigest()
+    cached = _PARSED.get((str(path), sha256))
+    if cached is not None:  # the same bytes parsed before (a sweep's variants): a fresh copy
+        data, marks = copy.deepcopy(cached)
+        return YamlFile(path, data, marks, text, sha256)
     marks = Marks()
     try:
         node = compose(text)
@@ -127,7 +133,16 @@ def read_yaml(path: Path, *, what: str = "plan") -> YamlFile:
     if not isinstance(data, dict):
         raise PlanError(f"expected a mapping of keys at the top level, got {type(data).__name__}",
                         file=path, line=1)
-    return YamlFile(path, data, marks, text, hashlib.sha256(raw).hexdigest())
+    if len(_PARSED) >= _PARSED_MAX:
+        _PARSED.pop(next(iter(_PARSED)))
+    _PARSED[(str(path), sha256)] = copy.deepcopy((data, marks))
+    return YamlFile(path, data, marks, text, sha256)
+
+
+#: Parsed files by (path as given, SHA-256 of the bytes): PyYAML's pure-Python composer costs
+#: ~20 ms a file, and a sweep validates the same base plan once per variant.
+_PARSED: dict[tuple[str, str], tuple[Any, Marks]] = {}
+_PARSED_MAX = 32
 
 
 def _build(node: yaml.Node, marks: Marks, file: str) -> Any:
