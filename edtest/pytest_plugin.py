@@ -60,7 +60,8 @@ _COMPARISONS = pytest.StashKey[list]()  # comparison report folders written
 def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("edtest", "edtest: electric drive system test plans")
     group.addoption("--testplan", action="append", default=[], metavar="PATH",
-                    help="run this test plan (YAML); repeatable")
+                    help="run this test plan (YAML), or every *.yaml plan in this folder; "
+                         "repeatable")
     group.addoption("--bench", default="sim", metavar="SPEC",
                     help="bench: sim (default), virtual, can0 or <python-can interface>:<channel>")
     group.addoption("--bench-profile", default=None, metavar="PATH",
@@ -80,7 +81,7 @@ def pytest_configure(config: pytest.Config) -> None:
     plans: dict[Path, Any] = {}
     errors: list[str] = []
     base = Path(config.invocation_params.dir)
-    for text in wanted:
+    for text in _plan_files(wanted, base):
         shown = Path(text)  # as written, so that messages name the file the way the user did
         path = shown if shown.is_absolute() else base / shown
         if not path.is_file():
@@ -121,6 +122,29 @@ def pytest_configure(config: pytest.Config) -> None:
             config.args = list(config.args) + [a for a in args if a not in config.args]
         else:  # no paths given: run the plans, not the whole testpaths
             config.args = args
+
+
+def _plan_files(wanted: list[str], base: Path) -> list[str]:
+    """``--testplan`` values with each folder replaced by the ``*.yaml`` plans directly in it."""
+    out: list[str] = []
+    for text in wanted:
+        folder = Path(text) if Path(text).is_absolute() else base / text
+        if folder.is_dir():
+            out += [str(Path(text) / p.name) for p in sorted(folder.glob("*.yaml"))]
+        else:
+            out.append(text)
+    return out
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config: pytest.Config, log: Any) -> Any:
+    """Under ``pytest -n`` (pytest-xdist), the checks of one plan (and drive system) go to one
+    worker, so that its bench run executes once; other tests are shared out by module."""
+    if not config.stash.get(_PLANS, {}) or config.getoption("dist", "load") != "load":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    return LoadScopeScheduling(config, log)
 
 
 def pytest_collect_file(file_path: Path, parent: pytest.Collector) -> pytest.Collector | None:

@@ -8,6 +8,7 @@ pytest's collection, items, exit codes and terminal output.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -108,9 +109,11 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
 
     run = PlanRun(plan, system, bench)
     setup = plan.to_setup(system)
+    # one staging folder per process: parallel sessions (pytest -n) never remove another's
+    staging = None if report_root is None else report_root / f"can-logs-{os.getpid()}"
     try:
         run.record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
-                                  log_dir=None if report_root is None else report_root / "can-logs")
+                                  log_dir=staging)
     except BenchConnectionError:
         raise
     except Exception as error:  # noqa: BLE001 - kept, so that the plan's checks fail, not re-run
@@ -126,7 +129,8 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
     else:
         _write_report(run, report_root, pdf)
         try:  # the CAN log was moved into the run folder: drop the emptied staging folder
-            (report_root / "can-logs").rmdir()
+            if staging is not None:
+                staging.rmdir()
         except OSError:
             pass
     return run

@@ -65,7 +65,8 @@ def _file_entry(folder: Path, path: Path, content: str, *, hashed: bool = True) 
 def make_folder(out_root: Path, plan_name: str, meta: dict[str, Any], name: str | None) -> Path:
     """Create the run folder: ``name`` exactly if given (reused), else ``<plan>-<timestamp>``.
 
-    A generated name that exists already gets ``-2``, ``-3`` … appended.
+    A generated name that exists already gets ``-2``, ``-3`` … appended; the name is claimed by
+    the ``mkdir`` itself, so parallel sessions (``pytest -n``) never share a folder.
     """
     out_root = Path(out_root)
     if name:
@@ -73,13 +74,15 @@ def make_folder(out_root: Path, plan_name: str, meta: dict[str, Any], name: str 
         folder.mkdir(parents=True, exist_ok=True)
         return folder
     base = f"{safe_filename(plan_name or 'run')}-{idn.run_timestamp(meta)}"
-    folder = out_root / base
-    k = 2
-    while folder.exists():
-        folder = out_root / f"{base}-{k}"
-        k += 1
-    folder.mkdir(parents=True)
-    return folder
+    out_root.mkdir(parents=True, exist_ok=True)
+    folder, k = out_root / base, 2
+    while True:
+        try:
+            folder.mkdir()
+            return folder
+        except FileExistsError:
+            folder = out_root / f"{base}-{k}"
+            k += 1
 
 
 def _move_can_logs(record: RunRecord, folder: Path) -> list[dict[str, Any]]:

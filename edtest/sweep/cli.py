@@ -30,6 +30,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                         "every variant in this process)")
     p.add_argument("--bench", default="sim", help="sim only: a sweep never runs on a real bench")
     p.add_argument("--no-pdf", action="store_true", help="the sweep report as HTML only")
+    p.add_argument("--no-dashboard", action="store_true",
+                   help="LocalCluster: no Dask dashboard (it is served on 127.0.0.1 otherwise, "
+                        "when bokeh is installed)")
     p.set_defaults(func=sweep_command)
 
 
@@ -45,6 +48,7 @@ def sweep_command(args: argparse.Namespace) -> int:
         raise InputError(f"expected a whole number >= 0, got {args.workers}", field="--workers")
     outcome = run_sweep(Path(args.sweep), report_dir=Path(args.report_dir),
                         scheduler=args.scheduler, workers=args.workers,
+                        dashboard=not args.no_dashboard,
                         pdf=False if args.no_pdf else None, progress_stream=sys.stderr)
     print(outcome.summary_text())
     if outcome.interrupted:

@@ -87,14 +87,17 @@ class DaskExecutor:
             n = workers or cores()
             with dask.config.set({"distributed.scheduler.allowed-failures":
                                   LOCAL_ALLOWED_FAILURES}):
+                # TCP on loopback only (scheduler, workers, nannies and their HTTP servers)
                 self.cluster = LocalCluster(
                     n_workers=n, threads_per_worker=1, processes=processes, host="127.0.0.1",
+                    protocol="tcp://",
                     dashboard_address="127.0.0.1:0" if dashboard and _has_bokeh() else None,
                     silence_logs=logging.ERROR)
                 self.client = Client(self.cluster)
             kind = "process" if processes else "thread"
             plural = ("es" if processes else "s") if n > 1 else ""
-            self.description = f"Dask LocalCluster, {n} worker {kind}{plural} on 127.0.0.1"
+            self.description = (f"Dask LocalCluster, {n} worker {kind}{plural} "
+                                + ("on 127.0.0.1" if processes else "in this process, on 127.0.0.1"))
         info = self.client.scheduler_info()
         self.workers = max(1, len(info.get("workers", {})))
         link = getattr(self.client, "dashboard_link", None)
