@@ -4,7 +4,7 @@ Run: ``python benchmarks/can_loop.py`` (``--seconds 20`` per real-time case by d
 ``--quick`` for 3 s each and no lock-step plan run).
 
 1. Real time on ``--bench virtual``, the control loop itself: the CCBC bus test (``edtest.params``
-   defaults, preview control) driven through ``Bench.run_block`` (the generic loop: the shared
+   defaults, preview control) driven through ``edtest.run.block.run_block`` (the generic loop: the shared
    control step, then ``CanBench.exchange``) for ``--seconds`` of wall clock, its recording
    allocated before the bench goes live; the bench emulator runs in its own thread on its own
    clock; every command and measurement is a CAN frame on python-can's virtual interface.
@@ -42,7 +42,8 @@ from edtest.control.system import make_control
 from edtest.cycles import load_cycle
 from edtest.params import TestSetup, Termination
 from edtest.plan import load_plan
-from edtest.run.record import StopCode
+from edtest.record import StopCode
+from edtest.run.block import run_block
 from edtest.run.runner import demand_block, run_test
 from edtest.signals import N_CHANNELS
 from edtest.vehicle import compute_demand
@@ -91,7 +92,7 @@ def loop_case(dt_s: float, seconds: float, profile=None) -> dict:
         with open_bench("virtual", setup, log_dir=Path(logs), realtime=True, profile=profile) as bench:
             control.meas[:] = bench.exchange(control.prepared_command())
             t0 = time.perf_counter()
-            steps, code = bench.run_block(block, n, control, out)
+            steps, code = run_block(bench, block, n, control, out)
             wall = time.perf_counter() - t0
             extras = bench.extras()
     return _figures(extras, dt_s, profile, StopCode(code).name if code else "none", wall, steps)

@@ -20,7 +20,7 @@ import numpy as np
 from edtest.bench.sim import SimBench
 from edtest.control.preview import implied_latency_s
 from edtest.params import TestSetup, Termination
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.run.runner import run_test
 
 

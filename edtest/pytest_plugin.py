@@ -315,6 +315,6 @@ def bench(plan: Any, pytestconfig: pytest.Config) -> Iterator[Any]:
 
 @pytest.fixture
 def run_record(plan: Any, pytestconfig: pytest.Config) -> Any:
-    """The plan's :class:`~edtest.run.record.RunRecord`, from the same cached run as its checks
+    """The plan's :class:`~edtest.record.RunRecord`, from the same cached run as its checks
     (a comparison plan: its first drive system's)."""
     return get_run(pytestconfig, plan, plan.system_names[0] if plan.systems else None).record

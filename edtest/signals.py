@@ -38,7 +38,7 @@ CHANNELS: tuple[Channel, ...] = (
     Channel("ocv_v", "V", "battery model open-circuit voltage sent to the battery simulator"),
     Channel("winding_temp_c", "degC", "measured motor winding temperature"),
     Channel("inverter_temp_c", "degC", "measured motor-controller (inverter) temperature"),
-    Channel("status_bits", "1", "bench status bits (see edtest.bench.base.STATUS_*)"),
+    Channel("status_bits", "1", "bench status bits (see edtest.vectors.STATUS_*)"),
 )
 
 CHANNEL_NAMES: tuple[str, ...] = tuple(c.name for c in CHANNELS)

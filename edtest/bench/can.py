@@ -36,7 +36,8 @@ from typing import Any, Callable
 import can
 import numpy as np
 
-from edtest.bench.base import (
+from edtest.bench.base import Bench, BenchIdentity
+from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
     CMD_BAT_RESISTANCE_OHM,
@@ -45,8 +46,6 @@ from edtest.bench.base import (
     CMD_SPEED_RPM,
     CMD_TORQUE_NM,
     FAULT_COMM_TIMEOUT,
-    Bench,
-    BenchIdentity,
     new_command,
 )
 from edtest.bench.pacing import Pacer

@@ -6,7 +6,7 @@ spec                        bench
 ``sim``                     :class:`edtest.bench.sim.SimBench`: the simulated plant, compiled
 ``virtual``                 :class:`~edtest.bench.can.CanBench` on python-can's ``virtual``
                             interface, talking to the in-process bench emulator
-                            (:mod:`edtest.emulator`); lock-step as fast as the frames go unless
+                            (:mod:`edtest.bench.emulator`); lock-step as fast as the frames go unless
                             ``realtime=True``
 ``can0`` (any bare name)    SocketCAN channel ``can0``, real time
 ``<interface>:<channel>``   any python-can interface: ``pcan:PCAN_USBBUS1``, ``kvaser:0``,
@@ -189,10 +189,10 @@ def open_virtual_bench(
 
     Lock-step (``realtime=False``): the emulator is stepped right after each set of command
     frames; real time: the emulator runs in its own thread on its own clock. ``injections``
-    (:class:`edtest.emulator.Injection`) make the emulator misbehave, for tests and dry runs.
+    (:class:`edtest.bench.emulator.Injection`) make the emulator misbehave, for tests and dry runs.
     """
     from edtest.bench.can import CanBench
-    from edtest.emulator import BenchEmulator
+    from edtest.bench.emulator import BenchEmulator
 
     prof = profile or load_profile()
     channel = f"edtest-{uuid.uuid4().hex[:12]}"

@@ -1,7 +1,7 @@
 """SimBench: the simulated plant behind the ``Bench`` interface, far faster than real time.
 
 ``exchange`` steps the plant (``edtest.plant.plant.plant_step``) once, in Python: the path the
-default ``Bench.run_block`` loop uses, and what a test can compare against. ``run_block`` runs
+generic loop (``edtest.run.block.python_block``) uses, and what a test can compare against. ``run_block`` runs
 the same control step and the same plant step for a whole block of steps in ONE compiled numba
 kernel (``_sim_loop``: no per-step Python), which is where the simulated bench gets its speed.
 Both paths draw the same jitter for the same tick, so they give identical records.
@@ -20,15 +20,8 @@ from typing import Callable
 import numba
 import numpy as np
 
-from edtest.bench.base import (
-    CMD_ENABLE,
-    CMD_SPEED_RPM,
-    CMD_TORQUE_NM,
-    MEAS_SPEED_RPM,
-    N_MEAS,
-    Bench,
-    BenchIdentity,
-)
+from edtest.bench.base import Bench, BenchIdentity
+from edtest.vectors import CMD_ENABLE, CMD_SPEED_RPM, CMD_TORQUE_NM, MEAS_SPEED_RPM, N_MEAS
 from edtest.control.system import ControlSystem, control_step, make_control
 from edtest.params import TestSetup
 from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
@@ -36,7 +29,7 @@ from edtest.plant.plant import X_TICK, make_plant, plant_step
 
 _PACKAGE = Path(__file__).resolve().parent.parent
 #: Sources inlined into the kernel: a change in any of them invalidates the numba cache.
-_KERNEL_SOURCES = ("bench/base.py", "bench/sim.py", "signals.py", "constants.py", "run/record.py",
+_KERNEL_SOURCES = ("vectors.py", "bench/sim.py", "signals.py", "constants.py", "record.py",
                    "plant", "control")
 
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from edtest.bench.base import (
+from edtest.vectors import (
     FAULT_ALIVE_COUNTER,
     FAULT_BATTERY_SIM,
     FAULT_CHECKSUM,
@@ -43,7 +43,7 @@ from edtest.bench.base import (
     new_measurement,
 )
 from edtest.bench.codec import MessageCodec
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 
 #: Logical feedback value -> measurement vector index.
 MEAS_OF = {

@@ -33,7 +33,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from edtest.checks.reference import OperatingPoint, RoadTestRow
 from edtest.checks.result import CheckResult
 from edtest.metrics import Metric
-from edtest.run.record import STOP_TEXT, RunRecord
+from edtest.record import STOP_TEXT, RunRecord
 
 
 class CheckParams(BaseModel):

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba.extending import register_jitable
 
-from edtest.bench.base import (
+from edtest.vectors import (
     FAULT_ALIVE_COUNTER,
     FAULT_CHECKSUM,
     FAULT_COMM_TIMEOUT,
@@ -27,7 +27,7 @@ from edtest.bench.base import (
 )
 from edtest.constants import PCT_PER_UNIT
 from edtest.params import Limits
-from edtest.run.record import STOP_TEXT, StopCode
+from edtest.record import STOP_TEXT, StopCode
 
 #: The limit vector (``ControlModel.limits``).
 (L_MAX_SPEED_RPM, L_MAX_TORQUE_NM, L_MAX_CURRENT_A, L_MIN_VOLTAGE_V, L_MAX_WINDING_C,

@@ -17,7 +17,7 @@ command (zero torque and speed, enable 0) and the caller stops the bench. The SO
 is exact: the sum of U I dt over the recorded rows equals E_a (SOC_0 - SOC_last).
 
 The state is plain float arrays (``ControlModel``, ``ControlSystem.state``) so that the same code
-runs in the compiled kernel of SimBench and in the Python loop of ``Bench.run_block``.
+runs in the compiled kernel of SimBench and in the Python loop of ``edtest.run.block``.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba.extending import register_jitable
 
-from edtest.bench.base import (
+from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
     CMD_BAT_RESISTANCE_OHM,
@@ -61,7 +61,7 @@ from edtest.control.preview import (
 )
 from edtest.params import TestSetup
 from edtest.plant.battery import charge_limit_a, ocv_v, soc_step
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 from edtest.signals import (
     COL_CMD_SPEED_RPM,
     COL_CMD_TORQUE_NM,

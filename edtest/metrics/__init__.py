@@ -1,4 +1,4 @@
-"""Metrics computed from a finished :class:`~edtest.run.record.RunRecord`.
+"""Metrics computed from a finished :class:`~edtest.record.RunRecord`.
 
 ``compute_metrics(record) -> dict[str, Metric]`` is the entry point (``edtest.metrics.core``).
 The helpers the checks call are re-exported here:

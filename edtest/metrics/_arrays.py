@@ -12,7 +12,7 @@ import math
 import numba
 import numpy as np
 
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 
 
 #: Records at least this long are gathered by the compiled kernel; shorter ones by numpy.

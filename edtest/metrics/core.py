@@ -89,7 +89,7 @@ from edtest.metrics.j2951 import j2951
 from edtest.metrics.limits import peaks
 from edtest.metrics.segments import weighted_consumption
 from edtest.metrics.tracking import BAND_KMH, WINDOW_S, band_following, tracking_error
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.signals import (
     COL_CMD_TORQUE_NM,
     COL_CYCLE_INDEX,

@@ -29,7 +29,7 @@ from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
 from edtest.constants import MS_PER_S, PCT_PER_UNIT
 from edtest.metrics._arrays import Columns, column, window_samples
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.signals import COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM
 
 

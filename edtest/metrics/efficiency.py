@@ -25,7 +25,7 @@ import numpy as np
 from edtest.constants import J_PER_KWH, PCT_PER_UNIT, rpm_to_radps
 from edtest.errors import InputError
 from edtest.metrics._arrays import Columns, column
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.signals import COL_DC_POWER_W, COL_MEAS_SPEED_RPM, COL_MEAS_TORQUE_NM
 
 Mode = Literal["motoring", "regeneration"]

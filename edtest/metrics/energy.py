@@ -18,7 +18,7 @@ import numpy as np
 
 from edtest.constants import J_PER_KWH, KMH_PER_MPS, M_PER_KM, PCT_PER_UNIT
 from edtest.metrics._arrays import Columns, column, integrate, ratio
-from edtest.run.record import RunRecord, StopCode
+from edtest.record import RunRecord, StopCode
 from edtest.signals import COL_DEMAND_BRAKE_POWER_W
 
 #: The "100 km" of kWh/100 km.

@@ -35,7 +35,7 @@ import numpy as np
 from edtest.constants import KMH_PER_MPS, PCT_PER_UNIT
 from edtest.metrics._arrays import Columns, column, ratio
 from edtest.params import GradeProfile, VehicleParams
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.signals import COL_DEMAND_SPEED_KMH, COL_MEAS_SPEED_KMH, COL_TIME_S
 from edtest.vehicle import road_load
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from edtest.constants import W_PER_KW, rpm_to_radps
 from edtest.metrics._arrays import Columns, column
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.signals import (
     COL_DC_CURRENT_A,
     COL_DC_POWER_W,

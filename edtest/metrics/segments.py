@@ -18,7 +18,7 @@ from edtest.constants import J_PER_KWH
 from edtest.errors import InputError
 from edtest.metrics._arrays import Columns, column, integrate
 from edtest.metrics.energy import consumption_kwh_per_100km, distance_km
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.signals import COL_CYCLE_TIME_S, COL_DC_POWER_W, COL_DEMAND_SPEED_KMH
 
 

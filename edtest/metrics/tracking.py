@@ -32,7 +32,7 @@ from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 from edtest.constants import PCT_PER_UNIT
 from edtest.metrics._arrays import Columns, column, runs, window_samples
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.signals import (
     COL_DEMAND_SPEED_KMH,
     COL_DEMAND_TORQUE_NM,

@@ -161,7 +161,7 @@ class Plan(Section):
         return Reference(points, rows, source, self.cycle.vehicle_class)
 
     def meta(self, system: str | None = None) -> dict[str, Any]:
-        """Identity for :attr:`RunRecord.meta <edtest.run.record.RunRecord.meta>` and the report."""
+        """Identity for :attr:`RunRecord.meta <edtest.record.RunRecord.meta>` and the report."""
         src = self._source
         meta: dict[str, Any] = {
             "plan_name": self.name if system is None else f"{self.name}-{system}",

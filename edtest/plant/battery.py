@@ -31,7 +31,7 @@ import math
 import numpy as np
 from numba.extending import register_jitable
 
-from edtest.bench.base import STATUS_CURRENT_LIMITED, STATUS_POWER_LIMITED
+from edtest.vectors import STATUS_CURRENT_LIMITED, STATUS_POWER_LIMITED
 
 
 @register_jitable

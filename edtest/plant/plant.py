@@ -1,7 +1,7 @@
 """The simulated bench plant: one ``plant_step`` composing delays, EDS, dyno, battery and thermal.
 
 One tick of the plant, given the command vector the control system sent at the tick's start
-(``edtest.bench.base.CMD_*``) and returning the measurement vector it reads at the tick's end
+(``edtest.vectors.CMD_*``) and returning the measurement vector it reads at the tick's end
 (``MEAS_*``)::
 
     command ──► delay line (command delay + jitter) ──► held command over the tick
@@ -34,7 +34,7 @@ from collections import namedtuple
 import numpy as np
 from numba.extending import register_jitable
 
-from edtest.bench.base import (
+from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
     CMD_BAT_RESISTANCE_OHM,

@@ -39,7 +39,7 @@ from edtest.report.formatting import fmt_fixed, fmt_num, mpl_text, safe_filename
 from edtest.report.render import render_html, render_pdf
 from edtest.report.results import metric_value
 from edtest.report.summary import jsonable, write_summary
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.signals import COL_DC_POWER_W, COL_MEAS_SPEED_RPM, COL_MEAS_TORQUE_NM, COL_SOC, COL_TIME_S
 
 Entry = tuple[str, RunRecord, dict[str, Metric], list[CheckResult]]

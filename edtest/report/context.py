@@ -15,7 +15,7 @@ from edtest.report import setup_tables as st
 from edtest.report.plotstyle import FigureSpec
 from edtest.report.formatting import fmt_num
 from edtest.report.results import metric_groups, metric_row, table2_rows, verdict_rows
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 
 #: Metrics shown again on page one, when present.
 KEY_METRICS: tuple[str, ...] = (

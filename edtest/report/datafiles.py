@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from edtest.report.identity import parse_utc
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.signals import CHANNELS, COL_TIME_S
 
 #: Channels stored as unsigned integers when their values allow it.

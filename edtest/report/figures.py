@@ -24,7 +24,7 @@ from edtest.report.decimate import (
     DEFAULT_BUCKETS, band_buckets, busiest_window, envelope_indices, minmax_envelope,
 )
 from edtest.report.formatting import fmt_num
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.signals import (
     COL_CMD_TORQUE_NM, COL_CYCLE_INDEX, COL_DC_CURRENT_A, COL_DC_VOLTAGE_V, COL_DEMAND_SPEED_KMH,
     COL_DEMAND_TORQUE_NM, COL_INVERTER_TEMP_C, COL_MEAS_SPEED_KMH, COL_MEAS_TORQUE_NM, COL_OCV_V,

@@ -34,7 +34,7 @@ from edtest.report.plotstyle import FigureSpec
 from edtest.report.formatting import safe_filename
 from edtest.report.render import render_html, render_pdf
 from edtest.report.summary import build_summary, write_summary
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 
 #: What each file of the folder holds (for the report's file table).
 CONTENT = {

@@ -15,7 +15,7 @@ from typing import Any
 
 import edtest
 from edtest.checks.result import CheckResult
-from edtest.run.record import STOP_TEXT, RunRecord
+from edtest.record import STOP_TEXT, RunRecord
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """The fixed-step run loop: the cycle repeated in chunks on any bench, streamed into a recording.
 
-``drive_cycles`` calls ``bench.run_block`` once per chunk (``chunk_steps`` control steps, never
+``drive_cycles`` calls ``run_block(bench, ...)`` (edtest.run.block) once per chunk (``chunk_steps`` control steps, never
 across a cycle's end) so that between chunks it can report progress and take Ctrl-C; each chunk
 writes straight into a preallocated recording (grown, rarely, when the run outlasts the estimate
 from the first cycle's SOC drop). Whatever stops the run, every recorded row is kept.
@@ -21,6 +21,7 @@ from typing import Callable
 import numpy as np
 
 from edtest.bench.base import Bench
+from edtest.run.block import run_block
 from edtest.control.monitor import stop_message
 from edtest.control.system import (
     CP_DT_S,
@@ -31,7 +32,7 @@ from edtest.control.system import (
 )
 from edtest.errors import BenchError
 from edtest.params import Termination
-from edtest.run.record import STOP_TEXT, StopCode, StopReason
+from edtest.record import STOP_TEXT, StopCode, StopReason
 from edtest.signals import N_CHANNELS
 
 #: Wall time a chunk may take before the loop stops lengthening chunks, s (fast benches only).
@@ -205,7 +206,7 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
                 before = control.step
                 t_chunk = time.perf_counter()
                 try:
-                    steps, code = bench.run_block(ext[k0:], n, control, out)
+                    steps, code = run_block(bench, ext[k0:], n, control, out)
                 except KeyboardInterrupt:
                     steps, code = control.step - before, int(StopCode.INTERRUPTED)
                 except BenchError as error:

@@ -24,7 +24,8 @@ from typing import Any
 import numpy as np
 
 import edtest
-from edtest.bench.base import Bench, MEAS_TORQUE_NM
+from edtest.bench.base import Bench
+from edtest.vectors import MEAS_TORQUE_NM
 from edtest.constants import J_PER_KWH, PCT_PER_UNIT, S_PER_H
 from edtest.control.preview import (
     D_BRAKE_POWER_W,
@@ -37,8 +38,9 @@ from edtest.control.preview import (
 from edtest.control.system import ControlSystem, make_control
 from edtest.cycles import load_cycle
 from edtest.params import TestSetup, Termination
+from edtest.run.block import run_block
 from edtest.run.loop import Progress, drive_cycles, initial_recording
-from edtest.run.record import RunRecord, StopCode, StopReason
+from edtest.record import RunRecord, StopCode, StopReason
 from edtest.signals import COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM, COL_TIME_S, N_CHANNELS
 from edtest.vehicle import compute_demand, vehicle_speed_kmh
 
@@ -109,7 +111,7 @@ def run_torque_step(setup: TestSetup, bench: Bench) -> tuple[dict[str, np.ndarra
     block, first, last = torque_step_block(setup)
     pad = np.concatenate([block, np.repeat(block[-1:], 4, axis=0)])
     out = np.zeros((block.shape[0], N_CHANNELS), dtype=np.float64)
-    steps, code = bench.run_block(pad, block.shape[0], control, out)
+    steps, code = run_block(bench, pad, block.shape[0], control, out)
     window = out[first:min(last, steps)]
     extras = {
         "time_s": window[:, COL_TIME_S] - window[0, COL_TIME_S] if len(window) else np.zeros(0),

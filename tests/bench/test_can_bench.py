@@ -13,7 +13,8 @@ import can
 import numpy as np
 import pytest
 
-from edtest.bench.base import (
+from edtest.bench.base import BenchIdentity
+from edtest.vectors import (
     CMD_ENABLE,
     CMD_SPEED_RPM,
     CMD_TORQUE_NM,
@@ -29,16 +30,15 @@ from edtest.bench.base import (
     MEAS_STATUS_BITS,
     MEAS_TORQUE_NM,
     MEAS_WINDING_TEMP_C,
-    BenchIdentity,
 )
 from edtest.bench.can import CanBench
 from edtest.bench.factory import open_bench, open_bus, open_virtual_bench, parse_bench_spec
 from edtest.bench.profile import load_profile
 from edtest.bench.sim import SimBench
-from edtest.emulator import Injection, prepared_command
+from edtest.bench.emulator import Injection, prepared_command
 from edtest.errors import BenchConnectionError
 from edtest.params import TestSetup
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 
 SETUP = TestSetup()
 LAB_PROFILE = Path(__file__).parent / "data" / "lab_profile.yaml"

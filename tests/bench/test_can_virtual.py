@@ -15,11 +15,11 @@ import pytest
 
 from edtest.bench.factory import open_bench, open_virtual_bench
 from edtest.checks.registry import run_checks
-from edtest.emulator import Injection
+from edtest.bench.emulator import Injection
 from edtest.metrics.core import compute_metrics
 from edtest.params import TestSetup, Termination
 from edtest.plan import load_plan
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 from edtest.run.runner import run_test
 
 QUICK_PLAN = Path(__file__).resolve().parents[2] / "testplans" / "ccbc_bus_quick.yaml"

@@ -15,7 +15,8 @@ import pytest
 
 from edtest.bench.factory import open_bus
 from edtest.bench.profile import load_profile
-from edtest.emulator import BenchEmulator, main
+from edtest.bench.emulator import BenchEmulator
+from edtest.emulate import main
 from edtest.params import TestSetup
 
 PROFILE = load_profile()
@@ -120,13 +121,13 @@ def test_commands_lost_put_the_devices_in_their_safe_state_real_time() -> None:
 def test_command_line_bad_bench_is_one_line_and_exit_4(capsys: pytest.CaptureFixture) -> None:
     assert main(["--bench", "warp:0"]) == 4
     err = capsys.readouterr().err
-    assert err.startswith("edtest.emulator: bench warp:0: python-can has no interface 'warp'")
+    assert err.startswith("edtest.emulate: bench warp:0: python-can has no interface 'warp'")
     assert err.count("\n") == 1
 
 
 def test_command_line_runs_until_ctrl_c() -> None:
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
-    proc = subprocess.Popen([sys.executable, "-m", "edtest.emulator", "--bench", "virtual:cli-test"],
+    proc = subprocess.Popen([sys.executable, "-m", "edtest.emulate", "--bench", "virtual:cli-test"],
                             stderr=subprocess.PIPE, text=True, env=env)
     try:
         line = proc.stderr.readline()  # printed once the bus is open and the loop starts
@@ -138,4 +139,4 @@ def test_command_line_runs_until_ctrl_c() -> None:
         proc.kill()
     assert proc.returncode == 0
     assert "Traceback" not in rest
-    assert rest.startswith("edtest.emulator: stopped after ")
+    assert rest.startswith("edtest.emulate: stopped after ")

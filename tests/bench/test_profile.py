@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from edtest.bench.base import (
+from edtest.vectors import (
     CMD_ENABLE,
     CMD_SPEED_RPM,
     CMD_TORQUE_NM,
@@ -21,7 +21,7 @@ from edtest.bench.base import (
 )
 from edtest.bench.factory import open_virtual_bench
 from edtest.bench.profile import DEFAULT_DBC_PATH, DEFAULT_PROFILE_PATH, load_profile
-from edtest.emulator import prepared_command
+from edtest.bench.emulator import prepared_command
 from edtest.errors import ProfileError
 from edtest.params import TestSetup
 

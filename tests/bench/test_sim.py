@@ -5,7 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from edtest.bench.base import Bench, CMD_ENABLE, MEAS_DC_VOLTAGE_V, N_MEAS
+from edtest.run.block import python_block
+from edtest.vectors import CMD_ENABLE, MEAS_DC_VOLTAGE_V, N_MEAS
 from edtest.bench.sim import SimBench, build_kernel
 from edtest.control.system import make_control
 from edtest.cycles import load_cycle
@@ -31,7 +32,7 @@ def run(setup, path):
     if path == "compiled":
         result = bench.run_block(block, N, control, out)
     elif path == "python":
-        result = Bench.run_block(bench, block, N, control, out)  # the generic loop, exchange()
+        result = python_block(bench, block, N, control, out)  # the generic loop, exchange()
     else:  # the kernel's own code, uncompiled
         from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, jitter_units
         u_c = jitter_units(setup.delays.seed, PATH_COMMAND, bench.tick, N)

@@ -11,7 +11,7 @@ from edtest.checks.reference import OperatingPoint, RoadTestRow
 from edtest.checks.registry import CheckContext, Reference, check_types
 from edtest.metrics.core import compute_metrics
 from edtest.params import TestSetup
-from edtest.run.record import RunRecord, StopCode, StopReason
+from edtest.record import RunRecord, StopCode, StopReason
 from edtest.signals import CHANNEL_INDEX, COL_TIME_S, N_CHANNELS
 
 

@@ -9,7 +9,7 @@ import pytest
 from checks_synth import context, params, record, steady, table2_reference, with_setup
 
 from edtest.checks.registry import Reference, run_check
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 
 
 # --- cycle following ---------------------------------------------------------------------------

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from edtest.bench.base import (
+from edtest.vectors import (
     FAULT_ALIVE_COUNTER,
     FAULT_CHECKSUM,
     FAULT_COMM_TIMEOUT,
@@ -20,7 +20,7 @@ from edtest.bench.base import (
 )
 from edtest.control.monitor import limit_vector, monitor_step, stop_message
 from edtest.params import Limits
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 
 LIM = limit_vector(Limits())
 

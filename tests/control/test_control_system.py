@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from edtest.bench.base import (
+from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
     CMD_BAT_RESISTANCE_OHM,
@@ -29,7 +29,7 @@ from edtest.control.system import (
     make_control,
 )
 from edtest.params import BatteryParams, ControlParams, Limits, TestSetup, Termination
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 from edtest.signals import CHANNEL_INDEX, N_CHANNELS
 
 E_A = 200_000.0 * 3600.0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from edtest.params import TestSetup
-from edtest.run.record import RunRecord, StopCode, StopReason
+from edtest.record import RunRecord, StopCode, StopReason
 from edtest.signals import CHANNEL_INDEX, COL_TIME_S, N_CHANNELS
 
 

@@ -10,7 +10,7 @@ import pytest
 from metrics_synth import make_record
 
 from edtest.metrics import Metric, compute_metrics
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 
 DT = 0.01
 CYCLE_S = 20.0

@@ -15,7 +15,7 @@ from edtest.metrics.energy import (
     soc_per_cycle,
 )
 from edtest.metrics.segments import weighted_consumption, weighted_consumption_of
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 
 DT = 0.01
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from edtest.bench.base import STATUS_CURRENT_LIMITED, STATUS_POWER_LIMITED
+from edtest.vectors import STATUS_CURRENT_LIMITED, STATUS_POWER_LIMITED
 from edtest.params import BatteryParams
 from edtest.plant.battery import (
     battery_sim_step,

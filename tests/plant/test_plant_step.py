@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from edtest.bench.base import (
+from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
     CMD_BAT_RESISTANCE_OHM,

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from edtest.run.record import RunRecord, StopCode, StopReason
+from edtest.record import RunRecord, StopCode, StopReason
 from edtest.signals import CHANNEL_INDEX, COL_TIME_S, N_CHANNELS
 
 N = 10_000  # 100 s at 10 ms

@@ -16,7 +16,7 @@ import edtest.plant.eds  # noqa: F401
 import edtest.pytest_plugin  # noqa: F401
 import edtest.session as session
 from edtest.errors import BenchConnectionError
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 
 PLANS = Path(__file__).resolve().parents[2] / "testplans"
 QUICK = (PLANS / "ccbc_bus_quick.yaml").read_text(encoding="utf-8")

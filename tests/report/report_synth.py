@@ -15,7 +15,7 @@ from edtest.checks.result import CheckResult
 from edtest.constants import AERO_KMH_CONSTANT, KMH_PER_MPS, RPM_M_TO_KMH, J_PER_WH, rpm_to_radps
 from edtest.metrics import Metric
 from edtest.params import TestSetup, Termination
-from edtest.run.record import RunRecord, StopCode, StopReason
+from edtest.record import RunRecord, StopCode, StopReason
 from edtest.signals import (
     COL_CMD_SPEED_RPM, COL_CMD_TORQUE_NM, COL_CYCLE_INDEX, COL_CYCLE_TIME_S, COL_DC_CURRENT_A,
     COL_DC_POWER_W, COL_DC_VOLTAGE_V, COL_DEMAND_SPEED_KMH, COL_DEMAND_SPEED_RPM,

@@ -13,7 +13,7 @@ from conftest import HOSTILE_PLAN
 from report_synth import synthetic_metrics, synthetic_record, synthetic_results
 
 from edtest.report import write_run_folder
-from edtest.run.record import StopCode, StopReason
+from edtest.record import StopCode, StopReason
 
 EXPECTED_FIGURES = {"speed_run.svg", "speed_zoom.svg", "torque.svg", "battery.svg",
                     "temperatures.svg", "efficiency_map.svg"}

@@ -21,7 +21,7 @@ from edtest.report.formatting import fmt_num, fmt_unit, safe_filename
 from edtest.report.identity import overall_verdict, resolve_plan, sha256_of, stop_info
 from edtest.report.results import metric_groups, metric_row, table2_rows
 from edtest.params import EdsParams
-from edtest.run.record import StopCode, StopReason
+from edtest.record import StopCode, StopReason
 
 
 # --- decimation ---------------------------------------------------------------------------

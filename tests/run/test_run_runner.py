@@ -10,7 +10,7 @@ from edtest.bench.base import Bench
 from edtest.bench.sim import SimBench
 from edtest.metrics import torque_step_response
 from edtest.params import BatteryParams, Limits, TestSetup, Termination, TorqueStep
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 from edtest.run.runner import main, run_test, summary
 
 CCBC_STEPS = 131_300  # 1313 s at 10 ms

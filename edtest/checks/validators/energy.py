@@ -9,7 +9,7 @@ from pydantic import Field, model_validator
 
 from edtest.checks.registry import CheckContext, CheckParams, fmt, register, result
 from edtest.checks.result import CheckResult
-from edtest.run.record import STOP_TEXT, StopCode
+from edtest.record import STOP_TEXT, StopCode
 
 
 class EnergyConsumptionParams(CheckParams):

@@ -18,25 +18,22 @@ Modes
 
 Command line (dry runs against a real controller, Ctrl-C to stop)::
 
-    python -m edtest.emulator --bench vcan0
-    python -m edtest.emulator --bench virtual:lab --plan testplans/ccbc_bus.yaml --lockstep
+    python -m edtest.emulate --bench vcan0
+    python -m edtest.emulate --bench virtual:lab --plan testplans/ccbc_bus.yaml --lockstep
 """
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 import threading
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Literal
 
 import can
 import numpy as np
 
-from edtest.bench.base import (
+from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
     CMD_BAT_RESISTANCE_OHM,
@@ -63,7 +60,6 @@ from edtest.bench.base import (
 )
 from edtest.bench.codec import MessageCodec
 from edtest.bench.profile import BenchProfile, load_profile
-from edtest.errors import EdtestError
 from edtest.params import TestSetup
 from edtest.control.system import make_control
 from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
@@ -319,51 +315,3 @@ class BenchEmulator:
             self.bus.send(can.Message(arbitration_id=codec.frame_id, data=data,
                                       is_extended_id=codec.is_extended_id))
             self.frames_tx += 1
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m edtest.emulator --bench vcan0``: the emulated bench until Ctrl-C."""
-    parser = argparse.ArgumentParser(prog="python -m edtest.emulator", description=__doc__.split("\n")[0])
-    parser.add_argument("--bench", required=True, help="python-can channel: vcan0, socketcan:can1, virtual:lab, ...")
-    parser.add_argument("--profile", help="bench profile YAML (default: the shipped DBC's)")
-    parser.add_argument("--plan", help="test plan whose bench parameters to emulate (default: edtest's defaults)")
-    parser.add_argument("--dt", type=float, help="plant tick, s (default: the plan's control step)")
-    parser.add_argument("--lockstep", action="store_true", help="tick once per complete command set")
-    args = parser.parse_args(argv)
-    from dataclasses import replace
-
-    from edtest.bench.factory import open_bus
-
-    try:
-        setup = TestSetup()
-        if args.plan:
-            from edtest.plan import load_plan
-
-            setup = load_plan(Path(args.plan)).to_setup()
-        if args.dt:
-            setup = replace(setup, control=replace(setup.control, dt_s=args.dt))
-        profile = load_profile(args.profile)
-        emulator = BenchEmulator(setup, open_bus(args.bench, bitrate=profile.bitrate), profile)
-    except EdtestError as error:
-        print(f"edtest.emulator: {error}", file=sys.stderr)
-        return 4
-    mode = "lock-step" if args.lockstep else f"real time, tick {emulator.dt_s * 1000:g} ms"
-    print(f"edtest.emulator: {profile.name} on {args.bench} ({mode}); Ctrl-C to stop", file=sys.stderr)
-    try:
-        if args.lockstep:
-            while True:
-                emulator.step_lockstep(wait_s=0.5)
-        else:
-            emulator.run()
-    except KeyboardInterrupt:
-        pass
-    finally:
-        emulator.close()
-    print(f"edtest.emulator: stopped after {emulator.tick} ticks ({emulator.time_s:.2f} s plant time), "
-          f"{emulator.frames_rx} frames in, {emulator.frames_tx} out; faults: {emulator.faults or 'none'}",
-          file=sys.stderr)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
