@@ -51,6 +51,7 @@ LAYERS: dict[str, int] = {
     "fit": 10,
     # the composition root and its adapters
     "session": 11, "cli": 11, "pytest_plugin": 11, "__main__": 11,
+    "sweep": 11,  # edtest sweep: variants of a plan through the session, on Dask
 }
 
 

@@ -92,6 +92,8 @@ class DaskExecutor:
                     n_workers=n, threads_per_worker=1, processes=processes, host="127.0.0.1",
                     protocol="tcp://",
                     dashboard_address="127.0.0.1:0" if dashboard and _has_bokeh() else None,
+                    # the scheduler's HTTP routes (health, metrics) on a free port, not 8787
+                    scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                     silence_logs=logging.ERROR)
                 self.client = Client(self.cluster)
             kind = "process" if processes else "thread"

@@ -8,7 +8,7 @@ variant of the current sweep, in variant order::
 
     variant, label, key, <parameter columns by plan path>, status, passed, checks_failed,
     error, stop, <every metric of summary.json>, check.<name>.verdict, check.<name>.measured,
-    wall_s, worker, run_folder
+    wall_s, cpu_s, worker, run_folder
 
 Each column's unit is in its field metadata (``unit``); the schema metadata ``edtest.sweep``
 holds the sweep's identity (file, SHA-256, base plan, parameters, design).
@@ -33,7 +33,7 @@ TABLE = "results.parquet"
 FINISHED = (STATUS_OK, STATUS_ABORTED)
 LEAD = ["variant", "label", "key"]
 STATUS_COLUMNS = ["status", "passed", "checks_failed", "error", "stop"]
-TAIL = ["wall_s", "worker", "run_folder"]
+TAIL = ["wall_s", "cpu_s", "worker", "run_folder"]
 
 
 class Journal:
@@ -101,7 +101,7 @@ def results_frame(entries: Iterable[tuple[int, str, dict[str, Any], dict[str, An
         if col not in frame.columns:
             frame[col] = math.nan if col in metrics else ""
     frame = frame[order]
-    for col in metrics + [c for c in checks if c.endswith(".measured")] + ["wall_s"]:
+    for col in metrics + [c for c in checks if c.endswith(".measured")] + ["wall_s", "cpu_s"]:
         frame[col] = pd.to_numeric(frame[col], errors="coerce").astype("float64")
     for col in [c for c in checks if c.endswith(".verdict")]:
         frame[col] = frame[col].fillna("").astype(str)
@@ -110,7 +110,7 @@ def results_frame(entries: Iterable[tuple[int, str, dict[str, Any], dict[str, An
         .astype("int64")
     for col in ("error", "stop", "worker", "run_folder", "status"):
         frame[col] = frame[col].fillna("").astype(str)
-    units["wall_s"] = "s"
+    units["wall_s"] = units["cpu_s"] = "s"
     return frame.reset_index(drop=True), units
 
 

@@ -48,27 +48,25 @@ def run_variant(plan: Any, key: str, runs_dir: str | None = None, pdf: bool = Fa
     dict
         ``key``, ``status`` (``ok``, ``aborted``: stopped early by the plan's limits,
         ``error``: the run raised), ``error``, ``stop``, ``passed``, ``checks_failed``,
-        ``wall_s`` (s), ``worker``, ``run_folder``, every metric by its key (units in
+        ``wall_s`` and ``cpu_s`` (s), ``worker``, ``run_folder``, every metric by its key (units in
         :func:`metric_units`), and per check ``check.<name>.verdict`` (PASS/FAIL) and
         ``check.<name>.measured``; under :data:`UNITS` the unit of each of those columns.
     """
     from edtest.session import BenchOptions, execute_plan
 
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     row: dict[str, Any] = {"key": key, "status": STATUS_ERROR, "error": "", "stop": "",
-                           "passed": False, "checks_failed": 0, "wall_s": math.nan,
+                           "passed": False, "checks_failed": 0, "wall_s": math.nan, "cpu_s": math.nan,
                            "worker": f"{socket.gethostname()}:{os.getpid()}", "run_folder": ""}
     try:
         run = execute_plan(plan, None, bench=BenchOptions("sim"),
                            report_root=None if runs_dir is None else Path(runs_dir), pdf=pdf)
     except Exception as error:  # noqa: BLE001 - the row says what went wrong; the sweep goes on
         row["error"] = _one_line(error)
-        row["wall_s"] = time.perf_counter() - t0
-        return row
+        return _timed(row, t0, cpu0)
     if run.error is not None:
         row["error"] = _one_line(run.error)
-        row["wall_s"] = time.perf_counter() - t0
-        return row
+        return _timed(row, t0, cpu0)
     stop = run.record.stop
     row["status"] = STATUS_ABORTED if stop.aborted else STATUS_OK
     row["stop"] = stop.message
@@ -88,7 +86,13 @@ def run_variant(plan: Any, key: str, runs_dir: str | None = None, pdf: bool = Fa
         row["run_folder"] = str(run.report)
     elif run.report_failed:
         row["error"] = f"run folder {run.report_error}"
+    return _timed(row, t0, cpu0)
+
+
+def _timed(row: dict[str, Any], t0: float, cpu0: float) -> dict[str, Any]:
+    """The row with ``wall_s`` and ``cpu_s`` (CPU time of the worker process) since the start."""
     row["wall_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.process_time() - cpu0
     return row
 
 

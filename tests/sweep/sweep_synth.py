@@ -9,7 +9,7 @@ QUICK_PLAN = REPO / "testplans" / "ccbc_bus_quick.yaml"
 SHIPPED_SWEEP = REPO / "testplans" / "sweeps" / "bus_payload_ratio.yaml"
 
 #: Columns that differ between two runs of the same variant (who ran it, how long, where).
-RUN_COLUMNS = ["wall_s", "worker", "run_folder"]
+RUN_COLUMNS = ["wall_s", "cpu_s", "worker", "run_folder"]
 
 
 def write_sweep(folder: Path, body: str, name: str = "sweep.yaml", plan: Path = QUICK_PLAN) -> Path:

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from sweep_synth import GRID_2X2, QUICK_PLAN, SHIPPED_SWEEP, write_sweep
 
 from edtest.cli import main
 from edtest.errors import PlanError
 from edtest.sweep import build_variants, load_sweep
 from edtest.sweep.variants import design_points
-from sweep_synth import GRID_2X2, QUICK_PLAN, SHIPPED_SWEEP, write_sweep
 
 
 def test_shipped_sweep_is_payload_by_ratio_grid():

@@ -159,7 +159,7 @@ report: {pdf: false}
 
 
 def test_crashing_task_on_dask_is_recorded(tmp_path, monkeypatch):
-    import edtest.sweep.execute as execute
+    from edtest.sweep import execute
 
     def crash(plan, key, runs_dir, pdf):
         raise MemoryError("worker ran out of memory")
