@@ -57,24 +57,37 @@ def timed(executor, tasks) -> tuple[float, int, float]:
     return time.perf_counter() - t0, sum(r.get("status") == "ok" for r in rows), cpu
 
 
-def dask_rate(workers: int, tasks, warm) -> tuple[float, float, int, float]:
-    """(variants/s, wall s, ok rows, CPU s per variant) on a LocalCluster of ``workers``."""
+def dask_rate(workers: int, tasks, warm) -> tuple[float, float, int, float, float]:
+    """(variants/s, wall s, ok rows, worker CPU s per variant, this process's CPU s per variant:
+    client and scheduler) on a LocalCluster of ``workers``."""
     ex = DaskExecutor(None, workers, processes=True, dashboard=False)
     try:
         addresses = list(ex.client.scheduler_info()["workers"])
         futures = [ex.client.submit(_warm, plan, key, workers=[a], pure=False)
                    for a, (plan, key) in zip(addresses, warm)]
         ex.client.gather(futures)
+        cpu0 = time.process_time()
         wall, ok, cpu = timed(ex, tasks)
+        here = (time.process_time() - cpu0) / len(tasks)
     finally:
         ex.close()
-    return len(tasks) / wall, wall, ok, cpu
+    return len(tasks) / wall, wall, ok, cpu, here
 
 
 def _warm(plan, key):
     from edtest.sweep.worker import run_variant
 
     return run_variant(plan, key)["status"]
+
+
+def _autogroup() -> str:
+    """Linux's session autogroup: when on, a saturated machine gives this whole session one
+    share of the CPU, however many worker processes it starts."""
+    try:
+        return "on" if Path("/proc/sys/kernel/sched_autogroup_enabled").read_text().strip() == "1" \
+            else "off"
+    except OSError:
+        return "unknown"
 
 
 def main() -> None:
@@ -96,18 +109,22 @@ def main() -> None:
               f"({per_loop * 1e3:.0f} ms/variant, CPU {loop_cpu * 1e3:.0f} ms/variant), "
               f"{len(tasks) / loop_wall:.3f} variants/s, {loop_ok} ok")
 
-        rate1, wall1, ok1, cpu1 = dask_rate(1, tasks, warm[:1])
-        print(f"Dask LocalCluster, 1 worker: {wall1:.2f} s, {rate1:.3f} variants/s, "
-              f"CPU {cpu1 * 1e3:.0f} ms/variant, {ok1} ok")
-        rate2, wall2, ok2, cpu2 = dask_rate(2, tasks, warm)
-        print(f"Dask LocalCluster, 2 workers: {wall2:.2f} s, {rate2:.3f} variants/s, "
-              f"CPU {cpu2 * 1e3:.0f} ms/variant, {ok2} ok")
+        rate1, wall1, ok1, cpu1, here1 = dask_rate(1, tasks, warm[:1])
+        print(f"Dask LocalCluster, 1 worker: {wall1:.2f} s, {rate1:.3f} variants/s, CPU "
+              f"{cpu1 * 1e3:.0f} ms/variant on the worker + {here1 * 1e3:.0f} ms here (client, "
+              f"scheduler), {ok1} ok")
+        rate2, wall2, ok2, cpu2, here2 = dask_rate(2, tasks, warm)
+        print(f"Dask LocalCluster, 2 workers: {wall2:.2f} s, {rate2:.3f} variants/s, CPU "
+              f"{cpu2 * 1e3:.0f} ms/variant on the workers + {here2 * 1e3:.0f} ms here, {ok2} ok")
     efficiency = rate2 / (2 * rate1)
     overhead = 1 / rate1 - per_loop
+    cpu_overhead = cpu1 + here1 - loop_cpu
     load_after = os.getloadavg()
     print(f"parallel efficiency (rate 2 / (2 x rate 1)): {efficiency:.3f}")
     print(f"Dask overhead per variant (1 worker against the plain loop): {overhead * 1e3:.0f} ms "
-          f"({100 * overhead / per_loop:.1f} % of a variant)")
+          f"({100 * overhead / per_loop:.1f} % of a variant); in CPU time "
+          f"{cpu_overhead * 1e3:.0f} ms ({100 * cpu_overhead / loop_cpu:.1f} %)")
+    print(f"scheduler autogroup (CPU shared per session, not per process): {_autogroup()}")
     print(f"load average after: {load_after[0]:.2f} {load_after[1]:.2f} {load_after[2]:.2f}")
     print(json.dumps({
         "variants": args.variants, "variants_per_s_loop": round(1 / per_loop, 4),
@@ -116,6 +133,8 @@ def main() -> None:
         "dask_overhead_ms_per_variant": round(overhead * 1e3, 1),
         "loop_ms_per_variant": round(per_loop * 1e3, 1),
         "cpu_ms_per_variant": [round(c * 1e3, 1) for c in (loop_cpu, cpu1, cpu2)],
+        "dask_cpu_overhead_ms_per_variant": round(cpu_overhead * 1e3, 1),
+        "autogroup": _autogroup(),
         "load_before": [round(x, 2) for x in load_before],
         "load_after": [round(x, 2) for x in load_after],
         "ok": [loop_ok, ok1, ok2],

@@ -15,6 +15,7 @@ Both yield ``(task, row)`` as variants finish; a task whose worker died yields a
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 from collections.abc import Iterator, Sequence
@@ -94,7 +95,8 @@ class DaskExecutor:
                     dashboard_address="127.0.0.1:0" if dashboard and _has_bokeh() else None,
                     # the scheduler's HTTP routes (health, metrics) on a free port, not 8787
                     scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                    silence_logs=logging.ERROR)
+                    silence_logs=logging.ERROR,
+                    **({"preload": ["edtest.sweep.preload"]} if processes else {}))
                 self.client = Client(self.cluster)
             kind = "process" if processes else "thread"
             plural = ("es" if processes else "s") if n > 1 else ""
@@ -102,14 +104,17 @@ class DaskExecutor:
                                 + ("on 127.0.0.1" if processes else "in this process, on 127.0.0.1"))
         info = self.client.scheduler_info()
         self.workers = max(1, len(info.get("workers", {})))
-        link = getattr(self.client, "dashboard_link", None)
-        self.dashboard_link = link if (self.cluster is None or dashboard) and _has_bokeh() else None
+        if self.cluster is None:  # the cluster's own dashboard, when its scheduler serves one
+            served = "dashboard" in info.get("services", {})
+        else:
+            served = dashboard and _has_bokeh()
+        self.dashboard_link: str | None = self.client.dashboard_link if served else None
 
     def run(self, tasks: Sequence[Task], runs_dir: str | None, pdf: bool
             ) -> Iterator[tuple[int, dict[str, Any]]]:
         from distributed import as_completed
 
-        futures: dict[str, tuple[int, str]] = {}
+        futures: dict[Any, tuple[int, str]] = {}
         submitted = []
         for i, (plan, key) in enumerate(tasks):
             fut = self.client.submit(run_variant, plan, key, runs_dir, pdf,
@@ -120,9 +125,12 @@ class DaskExecutor:
             for fut in as_completed(submitted):
                 yield self._outcome(fut, futures)
         finally:  # interrupted (Ctrl-C) or done: nothing left running on the cluster
-            self.client.cancel([f for f in submitted if not f.done()])
+            left = [f for f in submitted if not f.done()]
+            if left:
+                with contextlib.suppress(Exception):  # closing the client cancels them too
+                    self.client.cancel(left)
 
-    def _outcome(self, fut: Any, futures: dict[str, tuple[int, str]]) -> tuple[int, dict[str, Any]]:
+    def _outcome(self, fut: Any, futures: dict[Any, tuple[int, str]]) -> tuple[int, dict[str, Any]]:
         i, key = futures[fut.key]
         if fut.status == "finished":
             return i, fut.result()

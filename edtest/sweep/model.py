@@ -76,6 +76,7 @@ class RangeModel(Section):
     def values(self) -> list[Scalar]:
         """The range's values (not for an interval)."""
         assert self.start is not None and self.stop is not None
+        vals: np.ndarray
         if self.num is not None:
             vals = np.linspace(self.start, self.stop, self.num)
         else:

@@ -12,6 +12,7 @@ again continues it)::
 
 from __future__ import annotations
 
+import contextlib
 import shutil
 import sys
 import time
@@ -25,7 +26,7 @@ from edtest.sweep.execute import (
     open_executor,
     scheduler_address,
 )
-from edtest.sweep.model import Sweep, load_sweep
+from edtest.sweep.model import Parameter, Sweep, load_sweep
 from edtest.sweep.progress import SweepProgress
 from edtest.sweep.table import TABLE, Journal, results_frame, write_table
 from edtest.sweep.variants import Variant, build_variants, describe_values
@@ -42,8 +43,9 @@ class SweepOutcome:
     ran: int = 0
     skipped: int = 0
     errors: list[str] = field(default_factory=list)  # "v0003 (values): message"
-    aborted: int = 0
-    passed: int = 0
+    aborted: int = 0  # stopped early by the plan's limits
+    passed: int = 0  # ran to the end and passed every check
+    failed_check: int = 0  # ran to the end, a check failed
     table: Path | None = None
     report: Path | None = None
     report_error: str = ""
@@ -56,10 +58,11 @@ class SweepOutcome:
         s = self.sweep
         head = (f"sweep {s.name}: {s.path} (sha256 {s.sha256[:12]}), base plan "
                 f"{s.plan_path.name}, {self.variants} variant(s), {self.executor}")
-        other = self.variants - self.passed - len(self.errors)
+        not_run = self.variants - self.passed - self.failed_check - self.aborted - len(self.errors)
         tally = (f"  ran {self.ran}, skipped {self.skipped} finished before; {self.passed} passed "
-                 f"every check, {other} with a failed check or stopped early, {len(self.errors)} "
-                 f"failed to run  ({self.wall_s:.1f} s)")
+                 f"every check, {self.failed_check} with a failed check, {self.aborted} stopped "
+                 f"early, {len(self.errors)} failed to run"
+                 + (f", {not_run} not run" if not_run else "") + f"  ({self.wall_s:.1f} s)")
         lines = [head, tally]
         lines += [f"  FAILED {e}" for e in self.errors[:20]]
         if len(self.errors) > 20:
@@ -140,8 +143,8 @@ def run_sweep(path: str | Path, *, report_dir: Path = Path("reports"), scheduler
         if progress is not None:
             progress.close()
         journal.close()
-        if executor is not None:
-            executor.close()
+        if executor is not None and _close(executor):
+            outcome.interrupted = True
     _tally(outcome, variants, rows)
     frame, units = results_frame(
         [(v.index, v.key, v.values, rows[v.key]) for v in variants if v.key in rows],
@@ -161,11 +164,16 @@ def identity(sweep: Sweep, outcome: SweepOutcome) -> dict[str, Any]:
             "title": sweep.model.title, "notes": sweep.model.notes,
             "base_plan": str(sweep.plan_path), "design": sweep.model.design,
             "samples": sweep.model.samples, "seed": sweep.model.seed,
-            "parameters": {p.name: list(p.values) if p.values else {"low": p.interval[0],
-                                                                    "high": p.interval[1]}
-                           for p in sweep.parameters if p.values or p.interval},
+            "parameters": {p.name: _shown_values(p) for p in sweep.parameters},
             "variants": outcome.variants, "executor": outcome.executor, "bench": "sim",
             "edtest_version": getattr(edtest, "__version__", "")}
+
+
+def _shown_values(p: Parameter) -> list[Any] | dict[str, float]:
+    """A parameter's values, or its interval as ``{"low", "high"}``."""
+    if p.interval is not None:
+        return {"low": p.interval[0], "high": p.interval[1]}
+    return list(p.values)
 
 
 def _tally(outcome: SweepOutcome, variants: list[Variant], rows: dict[str, dict[str, Any]]) -> None:
@@ -177,8 +185,20 @@ def _tally(outcome: SweepOutcome, variants: list[Variant], rows: dict[str, dict[
             outcome.errors.append(f"{v.label} ({describe_values(v.values)}): {row.get('error')}")
         elif row.get("status") == "aborted":
             outcome.aborted += 1
-        if row.get("passed"):
+        elif row.get("passed"):
             outcome.passed += 1
+        else:
+            outcome.failed_check += 1
+
+
+def _close(executor: LoopExecutor | DaskExecutor) -> bool:
+    """Close the executor whatever happens on the way; True if Ctrl-C came while closing."""
+    try:
+        with contextlib.suppress(Exception):  # a cluster failing to close loses no results
+            executor.close()
+    except KeyboardInterrupt:
+        return True
+    return False
 
 
 def _progress(sweep: Sweep, total: int, skipped: int, executor: Any, stream: TextIO

@@ -21,7 +21,7 @@ import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import pandas as pd
 
@@ -42,7 +42,7 @@ class Journal:
     def __init__(self, folder: Path) -> None:
         self.path = Path(folder) / JOURNAL
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = None
+        self._file: TextIO | None = None
 
     def read(self) -> dict[str, dict[str, Any]]:
         """The last entry of each key (a line cut short by a crash is skipped)."""
@@ -69,10 +69,11 @@ class Journal:
             self._file = self.path.open("a", encoding="utf-8")
             if self._file.tell() and not self.path.read_bytes().endswith(b"\n"):
                 self._file.write("\n")  # end a line cut short by a crash
-        self._file.write(json.dumps({"key": key, "index": index, "values": values, "row": row},
-                                    allow_nan=True) + "\n")
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        f = self._file
+        f.write(json.dumps({"key": key, "index": index, "values": values, "row": row},
+                           allow_nan=True) + "\n")
+        f.flush()
+        os.fsync(f.fileno())
 
     def close(self) -> None:
         if self._file is not None:

@@ -55,7 +55,7 @@ def design_points(sweep: Sweep) -> list[tuple[dict[str, Scalar], dict[str, int |
     in its list (None for a value drawn from an interval), in a stable order."""
     params = sweep.parameters
     if sweep.model.design == "grid":
-        out = []
+        out: list[tuple[dict[str, Scalar], dict[str, int | None]]] = []
         for combo in itertools.product(*(range(len(p.values)) for p in params)):
             out.append(({p.name: p.values[i] for p, i in zip(params, combo)},
                         {p.name: i for p, i in zip(params, combo)}))

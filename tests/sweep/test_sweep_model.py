@@ -153,3 +153,14 @@ def test_variant_key_follows_the_plan_and_its_files(tmp_path):
     plan.write_text(plan.read_text().replace("max_kwh_per_100km: 130", "max_kwh_per_100km: 120"))
     changed = [v.key for v in build_variants(load_sweep(path))]
     assert not set(keys) & set(changed)  # the base plan changed: no variant is the same
+
+
+def test_unreachable_scheduler_from_the_environment_is_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("EDTEST_SCHEDULER", "tcp://127.0.0.1:9")  # the discard port: nobody there
+    path = write_sweep(tmp_path, "parameters:\n  vehicle.payload_kg: [0]\n")
+    code = main(["sweep", str(path), "--report-dir", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip()
+    assert code == 4
+    assert err.startswith("edtest: --scheduler: cannot reach the Dask scheduler "
+                          "'tcp://127.0.0.1:9': ")
+    assert len(err.splitlines()) == 1
