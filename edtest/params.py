@@ -13,11 +13,22 @@ Tests and benchmarks may rely on the defaults; a plan never does silently.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 from edtest.constants import G_STANDARD_MPS2
 
 RegenRule = Literal["paper", "physical"]
+
+
+def plan_key(default: Any, *, doc: str = "", optional: bool = False, **bounds: float) -> Any:
+    """A field that is also a plan key of the same name: its default and its plan constraints.
+
+    ``bounds`` are pydantic's numeric bounds (``gt``, ``ge``, ``lt``, ``le``); ``optional``: the
+    plan may leave the key out (the default applies), else a plan must state it. The plan's
+    section is generated from the dataclass (:func:`edtest.plan.sections.section_of`), so a new
+    parameter is this one field plus its use.
+    """
+    return field(default=default, metadata={"plan": {"doc": doc, "optional": optional, **bounds}})
 ControllerMode = Literal["preview", "none"]
 
 
@@ -171,14 +182,15 @@ class BatteryParams:
 class DynoParams:
     """Dynamometer system: frequency converter + dynamometer + reduction gearbox."""
 
-    gearbox_ratio: float = 1.0  # dyno speed / motor speed
-    gearbox_efficiency: float = 0.97
-    inertia_kgm2: float = 2.5  # dyno + gearbox + coupling, referred to the motor shaft
+    gearbox_ratio: float = plan_key(1.0, gt=0, doc="dyno speed / motor speed")
+    gearbox_efficiency: float = plan_key(0.97, gt=0, le=1)
+    # dyno + gearbox + coupling, referred to the motor shaft
+    inertia_kgm2: float = plan_key(2.5, gt=0, doc="referred to the motor shaft")
     # Closed speed-loop bandwidth (first-order equivalent). A few Hz is what a geared
     # road-load dyno's speed loop is tuned to (kept well below the shaft's torsional resonance).
-    speed_bandwidth_hz: float = 4.0
-    max_torque_nm: float = 4_000.0  # at the motor shaft
-    max_speed_rpm: float = 4_500.0
+    speed_bandwidth_hz: float = plan_key(4.0, gt=0)
+    max_torque_nm: float = plan_key(4_000.0, gt=0)  # at the motor shaft
+    max_speed_rpm: float = plan_key(4_500.0, gt=0)
 
 
 @dataclass(frozen=True)
@@ -191,10 +203,10 @@ class BenchDelays:
     # set-point filtering (~10-15 ms): 20 ms. Feedback: the device's 10 ms send cycle (mean
     # age 5 ms) plus its signal filtering (~5 ms): 10 ms. Jitter: bus arbitration and the
     # non-real-time host's scheduling, 0..2 ms on each path.
-    command_delay_s: float = 0.020  # computation + CAN transport + converter input
-    measurement_delay_s: float = 0.010  # sensor filtering + CAN feedback cycle
-    jitter_s: float = 0.002  # uniform extra delay 0..jitter on each path
-    seed: int = 1
+    command_delay_s: float = plan_key(0.020, ge=0)  # computation + CAN transport + converter input
+    measurement_delay_s: float = plan_key(0.010, ge=0)  # sensor filtering + CAN feedback cycle
+    jitter_s: float = plan_key(0.002, ge=0)  # uniform extra delay 0..jitter on each path
+    seed: int = plan_key(1, ge=0, optional=True, doc="seed of the jitter draws")
 
 
 @dataclass(frozen=True)

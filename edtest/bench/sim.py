@@ -25,7 +25,7 @@ from edtest.vectors import CMD_ENABLE, CMD_SPEED_RPM, CMD_TORQUE_NM, MEAS_SPEED_
 from edtest.control.system import ControlSystem, control_step, make_control
 from edtest.params import TestSetup
 from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
-from edtest.plant.plant import X_TICK, make_plant, plant_step
+from edtest.plant.plant import X, make_plant, plant_step
 
 _PACKAGE = Path(__file__).resolve().parent.parent
 #: Sources inlined into the kernel: a change in any of them invalidates the numba cache.
@@ -133,7 +133,7 @@ class SimBench(Bench):
     @property
     def tick(self) -> int:
         """Plant ticks run so far."""
-        return int(self.state.x[X_TICK])
+        return int(self.state.x[X.TICK])
 
     def exchange(self, cmd: np.ndarray) -> np.ndarray:
         """Step the plant one tick with ``cmd``; the measurement at the tick's end (a copy)."""

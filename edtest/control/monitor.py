@@ -1,4 +1,4 @@
-"""The limit monitor: one check of the newest measurement against the plan's limits.
+"""The limit monitor and every stop rule: one check of the newest measurement and the test's ends.
 
 Checked in this order, the first violation wins: a device fault bit (the fault kind decides the
 stop code), feedback older than the timeout, over-speed, over-torque (magnitude), over-current
@@ -28,10 +28,12 @@ from edtest.vectors import (
 from edtest.constants import PCT_PER_UNIT
 from edtest.params import Limits
 from edtest.record import STOP_TEXT, StopCode
+from edtest.slots import Layout
 
-#: The limit vector (``ControlModel.limits``).
-(L_MAX_SPEED_RPM, L_MAX_TORQUE_NM, L_MAX_CURRENT_A, L_MIN_VOLTAGE_V, L_MAX_WINDING_C,
- L_MAX_INVERTER_C, L_FEEDBACK_TIMEOUT_S, N_L) = range(8)
+#: The limit vector (``ControlConstants.limits``): the float fields of Limits, in order.
+LIMITS = Layout("LimitSlots", limits=(Limits, ""))
+L = LIMITS.index
+N_L = len(LIMITS)
 
 # Stop codes as plain ints for compiled code.
 STOP_NONE = int(StopCode.RUNNING)
@@ -49,15 +51,7 @@ STOP_CHECKSUM = int(StopCode.CHECKSUM)
 
 def limit_vector(limits: Limits) -> np.ndarray:
     """``Limits`` as the float vector the monitor reads."""
-    v = np.zeros(N_L, dtype=np.float64)
-    v[L_MAX_SPEED_RPM] = limits.max_speed_rpm
-    v[L_MAX_TORQUE_NM] = limits.max_torque_nm
-    v[L_MAX_CURRENT_A] = limits.max_current_a
-    v[L_MIN_VOLTAGE_V] = limits.min_voltage_v
-    v[L_MAX_WINDING_C] = limits.max_winding_temp_c
-    v[L_MAX_INVERTER_C] = limits.max_inverter_temp_c
-    v[L_FEEDBACK_TIMEOUT_S] = limits.feedback_timeout_s
-    return v
+    return LIMITS.pack(limits=limits)
 
 
 @register_jitable
@@ -66,27 +60,84 @@ def monitor_step(meas: np.ndarray, lim: np.ndarray) -> tuple[int, float, float]:
     faults = int(meas[MEAS_FAULT_BITS])
     if faults != 0:
         if faults & FAULT_COMM_TIMEOUT:
-            return STOP_TIMEOUT, meas[MEAS_FEEDBACK_AGE_S], lim[L_FEEDBACK_TIMEOUT_S]
+            return STOP_TIMEOUT, meas[MEAS_FEEDBACK_AGE_S], lim[L.FEEDBACK_TIMEOUT_S]
         if faults & FAULT_ALIVE_COUNTER:
             return STOP_ALIVE, float(faults), 0.0
         if faults & FAULT_CHECKSUM:
             return STOP_CHECKSUM, float(faults), 0.0
         return STOP_FAULT, float(faults), 0.0
-    if meas[MEAS_FEEDBACK_AGE_S] > lim[L_FEEDBACK_TIMEOUT_S]:
-        return STOP_TIMEOUT, meas[MEAS_FEEDBACK_AGE_S], lim[L_FEEDBACK_TIMEOUT_S]
-    if abs(meas[MEAS_SPEED_RPM]) > lim[L_MAX_SPEED_RPM]:
-        return STOP_SPEED, meas[MEAS_SPEED_RPM], lim[L_MAX_SPEED_RPM]
-    if abs(meas[MEAS_TORQUE_NM]) > lim[L_MAX_TORQUE_NM]:
-        return STOP_TORQUE, meas[MEAS_TORQUE_NM], lim[L_MAX_TORQUE_NM]
-    if abs(meas[MEAS_DC_CURRENT_A]) > lim[L_MAX_CURRENT_A]:
-        return STOP_CURRENT, meas[MEAS_DC_CURRENT_A], lim[L_MAX_CURRENT_A]
-    if meas[MEAS_DC_VOLTAGE_V] < lim[L_MIN_VOLTAGE_V]:
-        return STOP_VOLTAGE, meas[MEAS_DC_VOLTAGE_V], lim[L_MIN_VOLTAGE_V]
-    if meas[MEAS_WINDING_TEMP_C] > lim[L_MAX_WINDING_C]:
-        return STOP_WINDING, meas[MEAS_WINDING_TEMP_C], lim[L_MAX_WINDING_C]
-    if meas[MEAS_INVERTER_TEMP_C] > lim[L_MAX_INVERTER_C]:
-        return STOP_INVERTER, meas[MEAS_INVERTER_TEMP_C], lim[L_MAX_INVERTER_C]
+    if meas[MEAS_FEEDBACK_AGE_S] > lim[L.FEEDBACK_TIMEOUT_S]:
+        return STOP_TIMEOUT, meas[MEAS_FEEDBACK_AGE_S], lim[L.FEEDBACK_TIMEOUT_S]
+    if abs(meas[MEAS_SPEED_RPM]) > lim[L.MAX_SPEED_RPM]:
+        return STOP_SPEED, meas[MEAS_SPEED_RPM], lim[L.MAX_SPEED_RPM]
+    if abs(meas[MEAS_TORQUE_NM]) > lim[L.MAX_TORQUE_NM]:
+        return STOP_TORQUE, meas[MEAS_TORQUE_NM], lim[L.MAX_TORQUE_NM]
+    if abs(meas[MEAS_DC_CURRENT_A]) > lim[L.MAX_CURRENT_A]:
+        return STOP_CURRENT, meas[MEAS_DC_CURRENT_A], lim[L.MAX_CURRENT_A]
+    if meas[MEAS_DC_VOLTAGE_V] < lim[L.MIN_VOLTAGE_V]:
+        return STOP_VOLTAGE, meas[MEAS_DC_VOLTAGE_V], lim[L.MIN_VOLTAGE_V]
+    if meas[MEAS_WINDING_TEMP_C] > lim[L.MAX_WINDING_TEMP_C]:
+        return STOP_WINDING, meas[MEAS_WINDING_TEMP_C], lim[L.MAX_WINDING_TEMP_C]
+    if meas[MEAS_INVERTER_TEMP_C] > lim[L.MAX_INVERTER_TEMP_C]:
+        return STOP_INVERTER, meas[MEAS_INVERTER_TEMP_C], lim[L.MAX_INVERTER_TEMP_C]
     return STOP_NONE, 0.0, 0.0
+
+
+STOP_SOC = int(StopCode.SOC_THRESHOLD)
+STOP_TIME = int(StopCode.MAX_TIME)
+STOP_CYCLES = int(StopCode.MAX_CYCLES)
+
+
+@register_jitable
+def stop_rule(meas: np.ndarray, lim: np.ndarray, soc: float, soc_threshold: float, t_s: float,
+              dt_s: float, max_time_s: float, steps_done: float,
+              cycles_end_step: float) -> tuple[int, float, float]:
+    """Every stop rule of a run, in order, for the step about to be recorded.
+
+    The first rule that holds decides: a limit or fault (:func:`monitor_step`, safety first),
+    the SOC threshold, the time limit, the plan's cycle count. Scalar code, shared by the
+    compiled and the Python loops.
+
+    Parameters
+    ----------
+    meas
+        The newest measurement vector (``MEAS_*``).
+    lim
+        The limit vector (``L``).
+    soc
+        Battery model SOC after this step, 0..1.
+    soc_threshold
+        The plan's SOC threshold, 0..1.
+    t_s, dt_s
+        Time at the start of this step and the step, s.
+    max_time_s
+        The plan's time limit, s (inf: none).
+    steps_done
+        Control steps done when this one is recorded (this one included).
+    cycles_end_step
+        The step count at which the plan's cycle count is driven (inf: no count).
+
+    Returns
+    -------
+    (code, value, limit)
+        The ``StopCode`` (0: go on), the measured value and the limit it crossed.
+    """
+    code, value, limit = monitor_step(meas, lim)
+    if code != STOP_NONE:
+        return code, value, limit
+    if soc <= soc_threshold:
+        return STOP_SOC, soc, soc_threshold
+    if steps_done * dt_s >= max_time_s * (1.0 - 1e-12):
+        return STOP_TIME, t_s + dt_s, max_time_s
+    if steps_done >= cycles_end_step:
+        return STOP_CYCLES, steps_done, cycles_end_step
+    return STOP_NONE, 0.0, 0.0
+
+
+@register_jitable
+def is_limit_stop(code: int) -> bool:
+    """True for a stop by a limit or fault (the bench goes to its safe state at once)."""
+    return code != STOP_NONE and code != STOP_SOC and code != STOP_TIME and code != STOP_CYCLES
 
 
 #: (unit, comparison) of each limit code, for the message.

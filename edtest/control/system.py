@@ -5,8 +5,8 @@ measurement vector from the bench, ``control_step``:
 
 1. updates the battery model's SOC from the measured DC power over the last step,
    SOC -= U I dt / E_a (edtest.plant.battery.soc_step; a charge raises it);
-2. runs the limit monitor (edtest.control.monitor) and the test's end conditions (SOC threshold,
-   time limit);
+2. decides every stop rule in one function (edtest.control.monitor.stop_rule): limits and
+   faults, SOC threshold, time limit, cycle count;
 3. runs the controller (edtest.control.preview) for the dyno speed and EDS torque commands;
 4. sets the battery simulator's state in the command: OCV(SOC), R, discharge and charge limits
    (the charge limit tapering to 0 as the pack gets full), enable;
@@ -16,7 +16,7 @@ It returns a stop code (0: keep going). On a limit or fault the row is written w
 command (zero torque and speed, enable 0) and the caller stops the bench. The SOC bookkeeping
 is exact: the sum of U I dt over the recorded rows equals E_a (SOC_0 - SOC_last).
 
-The state is plain float arrays (``ControlModel``, ``ControlSystem.state``) so that the same code
+The state is plain float arrays (``ControlConstants``, ``ControlSystem.state``) so that the same code
 runs in the compiled kernel of SimBench and in the Python loop of ``edtest.run.block``.
 """
 
@@ -48,7 +48,7 @@ from edtest.vectors import (
     N_MEAS,
 )
 from edtest.constants import J_PER_WH
-from edtest.control.monitor import STOP_NONE, limit_vector, monitor_step
+from edtest.control.monitor import is_limit_stop, limit_vector, stop_rule
 from edtest.control.preview import (
     D_BRAKE_POWER_W,
     D_CYCLE_TIME_S,
@@ -59,9 +59,8 @@ from edtest.control.preview import (
     N_DEMAND,
     controller_step,
 )
-from edtest.params import TestSetup
+from edtest.params import BatteryParams, ControlParams, Termination, TestSetup
 from edtest.plant.battery import charge_limit_a, ocv_v, soc_step
-from edtest.record import StopCode
 from edtest.signals import (
     COL_CMD_SPEED_RPM,
     COL_CMD_TORQUE_NM,
@@ -84,24 +83,52 @@ from edtest.signals import (
     COL_TIME_S,
     COL_WINDING_TEMP_C,
 )
+from edtest.slots import Layout
 from edtest.vehicle import vehicle_speed_kmh
 
-__all__ = ["ControlModel", "ControlSystem", "N_DEMAND", "control_step", "make_control"]
+__all__ = ["ControlConstants", "ControlSystem", "N_DEMAND", "control_step", "make_control"]
 
-#: Control parameters (``ControlModel.p``).
-(CP_DT_S, CP_MODE, CP_SPEED_LATENCY_TICKS, CP_TORQUE_LATENCY_TICKS, CP_SPEED_GAIN,
- CP_TORQUE_GAIN, CP_CAPACITY_J, CP_RESISTANCE_OHM, CP_MAX_DISCHARGE_A, CP_MAX_CHARGE_A,
- CP_TAPER_SOC, CP_SOC_THRESHOLD, CP_MAX_TIME_S, CP_KMH_PER_RPM, N_CP) = range(15)
+@dataclass(frozen=True)
+class ControlDerived:
+    """Control parameters computed from the records (slots of ``ControlConstants.p`` beside theirs)."""
 
-#: Control state (``ControlSystem.state``).
-(CS_STEP, CS_SOC, CS_CYCLE_INDEX, CS_STOP_CODE, CS_STOP_VALUE, CS_STOP_LIMIT, N_CS) = range(7)
+    mode: float  # edtest.control.preview.MODES
+    speed_latency_ticks: float
+    torque_latency_ticks: float
+    capacity_j: float  # E_a
+    max_time_s: float  # inf: no time limit
+    kmh_per_rpm: float  # vehicle speed per motor speed
 
-ControlModel = namedtuple("ControlModel", ["p", "limits", "ocv_soc", "ocv_v"])
-ControlModel.__doc__ = """Control system parameters: ``p`` float64[N_CP], limits, OCV table."""
 
-STOP_SOC = int(StopCode.SOC_THRESHOLD)
-STOP_TIME = int(StopCode.MAX_TIME)
+@dataclass(frozen=True)
+class ControlVars:
+    """The control system's state variables (slots of ``ControlSystem.state``)."""
 
+    step: float = 0.0
+    soc: float = 0.0
+    cycle_index: float = 0.0
+    stop_code: float = 0.0
+    stop_value: float = 0.0
+    stop_limit: float = 0.0
+    # The step count at which the plan's cycle count is driven (inf: none); set by the run loop.
+    cycles_end_step: float = math.inf
+
+
+#: Parameter vector ``ControlConstants.p``: the float fields of ControlParams, BatteryParams (BAT_*),
+#: Termination and ControlDerived, in order (``CONTROL_PARAMS.table()``: names, units, sources).
+CONTROL_PARAMS = Layout("ControlParamSlots", control=(ControlParams, ""),
+                        battery=(BatteryParams, "BAT_"), termination=(Termination, ""),
+                        derived=(ControlDerived, ""))
+CP = CONTROL_PARAMS.index
+N_CP = len(CONTROL_PARAMS)
+
+#: State vector ``ControlSystem.state``.
+CONTROL_STATE = Layout("ControlStateSlots", state=(ControlVars, ""))
+CS = CONTROL_STATE.index
+N_CS = len(CONTROL_STATE)
+
+ControlConstants = namedtuple("ControlConstants", ["p", "limits", "ocv_soc", "ocv_v"])
+ControlConstants.__doc__ = """Control system parameters: ``p`` float64[N_CP], limits, OCV table."""
 
 @dataclass
 class ControlSystem:
@@ -119,7 +146,7 @@ class ControlSystem:
         float64[N_CMD]: the command of the current step.
     """
 
-    model: ControlModel
+    model: ControlConstants
     state: np.ndarray
     meas: np.ndarray
     cmd: np.ndarray
@@ -127,26 +154,26 @@ class ControlSystem:
     @property
     def soc(self) -> float:
         """Battery model SOC, 0..1."""
-        return float(self.state[CS_SOC])
+        return float(self.state[CS.SOC])
 
     @property
     def step(self) -> int:
         """Control steps done since the run started."""
-        return int(self.state[CS_STEP])
+        return int(self.state[CS.STEP])
 
     @property
     def time_s(self) -> float:
         """Time of the next step, s."""
-        return self.step * float(self.model.p[CP_DT_S])
+        return self.step * float(self.model.p[CP.DT_S])
 
     @property
     def cycle_index(self) -> int:
         """Index of the cycle being driven."""
-        return int(self.state[CS_CYCLE_INDEX])
+        return int(self.state[CS.CYCLE_INDEX])
 
     @cycle_index.setter
     def cycle_index(self, value: int) -> None:
-        self.state[CS_CYCLE_INDEX] = value
+        self.state[CS.CYCLE_INDEX] = value
 
     def prepared_command(self) -> np.ndarray:
         """The command before the test starts: battery simulator set for the SOC, enable 0."""
@@ -167,43 +194,35 @@ def make_control(setup: TestSetup, *, mode: str | None = None) -> ControlSystem:
         Override of ``setup.control.mode`` (``"none"`` or ``"preview"``), e.g. for a torque step.
     """
     c, b, term = setup.control, setup.battery, setup.termination
-    p = np.zeros(N_CP, dtype=np.float64)
-    p[CP_DT_S] = c.dt_s
-    p[CP_MODE] = MODES[mode or c.mode]
-    p[CP_SPEED_LATENCY_TICKS] = c.speed_latency_s / c.dt_s
-    p[CP_TORQUE_LATENCY_TICKS] = c.torque_latency_s / c.dt_s
-    p[CP_SPEED_GAIN] = c.speed_feedback_gain
-    p[CP_TORQUE_GAIN] = c.torque_feedback_gain
-    p[CP_CAPACITY_J] = b.capacity_wh * J_PER_WH
-    p[CP_RESISTANCE_OHM] = b.resistance_ohm
-    p[CP_MAX_DISCHARGE_A] = b.max_discharge_current_a
-    p[CP_MAX_CHARGE_A] = b.max_charge_current_a
-    p[CP_TAPER_SOC] = b.charge_taper_start_soc
-    p[CP_SOC_THRESHOLD] = term.soc_threshold
-    p[CP_MAX_TIME_S] = math.inf if term.max_time_s is None else term.max_time_s
-    p[CP_KMH_PER_RPM] = vehicle_speed_kmh(1.0, setup.vehicle)
-    model = ControlModel(p, limit_vector(setup.limits), np.asarray(b.ocv_soc, dtype=np.float64),
+    derived = ControlDerived(
+        mode=MODES[mode or c.mode],
+        speed_latency_ticks=c.speed_latency_s / c.dt_s,
+        torque_latency_ticks=c.torque_latency_s / c.dt_s,
+        capacity_j=b.capacity_wh * J_PER_WH,
+        max_time_s=math.inf if term.max_time_s is None else term.max_time_s,
+        kmh_per_rpm=vehicle_speed_kmh(1.0, setup.vehicle))
+    p = CONTROL_PARAMS.pack(control=c, battery=b, termination=term, derived=derived)
+    model = ControlConstants(p, limit_vector(setup.limits), np.asarray(b.ocv_soc, dtype=np.float64),
                          np.asarray(b.ocv_v, dtype=np.float64))
-    state = np.zeros(N_CS, dtype=np.float64)
-    state[CS_SOC] = b.initial_soc
+    state = CONTROL_STATE.pack(state=ControlVars(soc=b.initial_soc))
     return ControlSystem(model, state, np.zeros(N_MEAS, dtype=np.float64),
                          np.zeros(N_CMD, dtype=np.float64))
 
 
 @register_jitable
-def battery_command(cm: ControlModel, soc: float, cmd: np.ndarray) -> float:
+def battery_command(cm: ControlConstants, soc: float, cmd: np.ndarray) -> float:
     """Write the battery simulator's state for this SOC into ``cmd``; returns OCV, V."""
     p = cm.p
     ocv = ocv_v(soc, cm.ocv_soc, cm.ocv_v)
     cmd[CMD_BAT_VOLTAGE_V] = ocv
-    cmd[CMD_BAT_RESISTANCE_OHM] = p[CP_RESISTANCE_OHM]
-    cmd[CMD_BAT_MAX_DISCHARGE_A] = p[CP_MAX_DISCHARGE_A]
-    cmd[CMD_BAT_MAX_CHARGE_A] = charge_limit_a(soc, p[CP_MAX_CHARGE_A], p[CP_TAPER_SOC])
+    cmd[CMD_BAT_RESISTANCE_OHM] = p[CP.BAT_RESISTANCE_OHM]
+    cmd[CMD_BAT_MAX_DISCHARGE_A] = p[CP.BAT_MAX_DISCHARGE_CURRENT_A]
+    cmd[CMD_BAT_MAX_CHARGE_A] = charge_limit_a(soc, p[CP.BAT_MAX_CHARGE_CURRENT_A], p[CP.BAT_CHARGE_TAPER_START_SOC])
     return ocv
 
 
 @register_jitable
-def control_step(k: int, demand: np.ndarray, cm: ControlModel, cs: np.ndarray,
+def control_step(k: int, demand: np.ndarray, cm: ControlConstants, cs: np.ndarray,
                  meas: np.ndarray, cmd: np.ndarray, row: np.ndarray) -> int:
     """One control step: battery model, monitor, controller, battery state, record row.
 
@@ -231,25 +250,21 @@ def control_step(k: int, demand: np.ndarray, cm: ControlModel, cs: np.ndarray,
         0 to go on, else the ``StopCode`` of why the test stops here (the row is recorded).
     """
     p = cm.p
-    dt = p[CP_DT_S]
-    step = cs[CS_STEP]
+    dt = p[CP.DT_S]
+    step = cs[CS.STEP]
     t = step * dt
     u = meas[MEAS_DC_VOLTAGE_V]
     i = meas[MEAS_DC_CURRENT_A]
-    soc = soc_step(cs[CS_SOC], u, i, dt, p[CP_CAPACITY_J])
-    cs[CS_SOC] = soc
+    soc = soc_step(cs[CS.SOC], u, i, dt, p[CP.CAPACITY_J])
+    cs[CS.SOC] = soc
 
-    code, value, limit = monitor_step(meas, cm.limits)
-    limit_stop = code != STOP_NONE
-    if not limit_stop:
-        if soc <= p[CP_SOC_THRESHOLD]:
-            code, value, limit = STOP_SOC, soc, p[CP_SOC_THRESHOLD]
-        elif (step + 1.0) * dt >= p[CP_MAX_TIME_S] * (1.0 - 1e-12):
-            code, value, limit = STOP_TIME, t + dt, p[CP_MAX_TIME_S]
+    code, value, limit = stop_rule(meas, cm.limits, soc, p[CP.SOC_THRESHOLD], t, dt,
+                                   p[CP.MAX_TIME_S], step + 1.0, cs[CS.CYCLES_END_STEP])
+    limit_stop = is_limit_stop(code)
 
     speed_cmd, torque_cmd = controller_step(
-        int(p[CP_MODE]), k, demand, p[CP_SPEED_LATENCY_TICKS], p[CP_TORQUE_LATENCY_TICKS],
-        p[CP_SPEED_GAIN], p[CP_TORQUE_GAIN], meas[MEAS_SPEED_RPM], meas[MEAS_TORQUE_NM])
+        int(p[CP.MODE]), k, demand, p[CP.SPEED_LATENCY_TICKS], p[CP.TORQUE_LATENCY_TICKS],
+        p[CP.SPEED_FEEDBACK_GAIN], p[CP.TORQUE_FEEDBACK_GAIN], meas[MEAS_SPEED_RPM], meas[MEAS_TORQUE_NM])
     ocv = battery_command(cm, soc, cmd)
     cmd[CMD_ENABLE] = 1.0
     if limit_stop:
@@ -260,7 +275,7 @@ def control_step(k: int, demand: np.ndarray, cm: ControlModel, cs: np.ndarray,
     cmd[CMD_TORQUE_NM] = torque_cmd
 
     row[COL_TIME_S] = t
-    row[COL_CYCLE_INDEX] = cs[CS_CYCLE_INDEX]
+    row[COL_CYCLE_INDEX] = cs[CS.CYCLE_INDEX]
     row[COL_CYCLE_TIME_S] = demand[k, D_CYCLE_TIME_S]
     row[COL_DEMAND_SPEED_KMH] = demand[k, D_SPEED_KMH]
     row[COL_DEMAND_SPEED_RPM] = demand[k, D_SPEED_RPM]
@@ -269,7 +284,7 @@ def control_step(k: int, demand: np.ndarray, cm: ControlModel, cs: np.ndarray,
     row[COL_CMD_SPEED_RPM] = speed_cmd
     row[COL_CMD_TORQUE_NM] = torque_cmd
     row[COL_MEAS_SPEED_RPM] = meas[MEAS_SPEED_RPM]
-    row[COL_MEAS_SPEED_KMH] = meas[MEAS_SPEED_RPM] * p[CP_KMH_PER_RPM]
+    row[COL_MEAS_SPEED_KMH] = meas[MEAS_SPEED_RPM] * p[CP.KMH_PER_RPM]
     row[COL_MEAS_TORQUE_NM] = meas[MEAS_TORQUE_NM]
     row[COL_DC_VOLTAGE_V] = u
     row[COL_DC_CURRENT_A] = i
@@ -280,8 +295,8 @@ def control_step(k: int, demand: np.ndarray, cm: ControlModel, cs: np.ndarray,
     row[COL_INVERTER_TEMP_C] = meas[MEAS_INVERTER_TEMP_C]
     row[COL_STATUS_BITS] = meas[MEAS_STATUS_BITS]
 
-    cs[CS_STEP] = step + 1.0
-    cs[CS_STOP_CODE] = code
-    cs[CS_STOP_VALUE] = value
-    cs[CS_STOP_LIMIT] = limit
+    cs[CS.STEP] = step + 1.0
+    cs[CS.STOP_CODE] = code
+    cs[CS.STOP_VALUE] = value
+    cs[CS.STOP_LIMIT] = limit
     return code

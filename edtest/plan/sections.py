@@ -8,11 +8,13 @@ where each comes from). :mod:`edtest.plan.setup` turns these into the plain SI d
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+import dataclasses
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from edtest.constants import G_STANDARD_MPS2
+from edtest.params import BenchDelays, DynoParams
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
@@ -208,25 +210,32 @@ class ControlModel(Section):
         "the report's preview-against-no-preview figure and figures (one more cycle of bench time)")
 
 
-class DynoModel(Section):
-    """Dynamometer system: frequency converter + dynamometer + reduction gearbox."""
+def section_of(cls: type, name: str, **extra: Any) -> type[Section]:
+    """The plan section of a parameter dataclass: one key per field declared with ``plan_key``.
 
-    gearbox_ratio: Positive = Field(description="dyno speed / motor speed")
-    gearbox_efficiency: Fraction
-    inertia_kgm2: Positive = Field(description="referred to the motor shaft")
-    speed_bandwidth_hz: Positive
-    max_torque_nm: Positive
-    max_speed_rpm: Positive
+    Key, type, bounds, description and whether the key may be left out all come from the field
+    (:func:`edtest.params.plan_key`), so a new parameter is one field in :mod:`edtest.params`.
+    ``extra`` adds keys of the section's own (pydantic ``(type, default)`` pairs).
+    """
+    keys: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        spec = f.metadata.get("plan")
+        if spec is None:
+            continue
+        bounds = {k: v for k, v in spec.items() if k in ("gt", "ge", "lt", "le")}
+        kind = {"float": float, "int": int}[f.type if isinstance(f.type, str) else f.type.__name__]
+        info = Field(description=spec["doc"] or None, **bounds)
+        default = f.default if spec["optional"] else ...
+        keys[f.name] = (Annotated[kind, info], default)
+    keys.update(extra)
+    return create_model(name, __base__=Section, __doc__=cls.__doc__, **keys)
 
 
-class PlantModel(Section):
-    """The simulated plant's own (true) delays and the dynamometer; sim bench only."""
+#: Dynamometer system: frequency converter + dynamometer + reduction gearbox (DynoParams).
+DynoModel = section_of(DynoParams, "DynoModel")
 
-    command_delay_s: NonNegative
-    measurement_delay_s: NonNegative
-    jitter_s: NonNegative
-    seed: Annotated[int, Field(ge=0)] = 1
-    dyno: DynoModel
+#: The simulated plant's own (true) delays (BenchDelays) and the dynamometer; sim bench only.
+PlantModel = section_of(BenchDelays, "PlantModel", dyno=(DynoModel, ...))
 
 
 class TerminationModel(Section):

@@ -7,8 +7,11 @@ loader.
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, TypeVar
+
+from pydantic import BaseModel
 
 from edtest.constants import J_PER_KWH, J_PER_WH, MS_PER_S, PCT_PER_UNIT, W_PER_KW
 from edtest.params import (
@@ -38,6 +41,13 @@ if TYPE_CHECKING:
     from edtest.plan.model import Plan
 
 WH_PER_KWH = J_PER_KWH / J_PER_WH
+R = TypeVar("R")
+
+
+def record_of(cls: type[R], section: BaseModel) -> R:
+    """The parameter record of a section generated from it (``sections.section_of``): same keys."""
+    keys = {f.name for f in dataclasses.fields(cls)} & set(type(section).model_fields)
+    return cls(**{k: getattr(section, k) for k in keys})
 
 
 def grade_rad(grade_pct: float) -> float:
@@ -133,12 +143,8 @@ def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup
         conversion=conversion_params(plan.conversion),
         eds=eds_params(eds),
         battery=battery_params(plan.battery),
-        dyno=DynoParams(gearbox_ratio=d.gearbox_ratio, gearbox_efficiency=d.gearbox_efficiency,
-                        inertia_kgm2=d.inertia_kgm2, speed_bandwidth_hz=d.speed_bandwidth_hz,
-                        max_torque_nm=d.max_torque_nm, max_speed_rpm=d.max_speed_rpm),
-        delays=BenchDelays(command_delay_s=p.command_delay_s,
-                           measurement_delay_s=p.measurement_delay_s, jitter_s=p.jitter_s,
-                           seed=p.seed),
+        dyno=record_of(DynoParams, d),
+        delays=record_of(BenchDelays, p),
         control=ControlParams(mode=c.mode, dt_s=c.step_s, speed_latency_s=c.speed_latency_s,
                               torque_latency_s=c.torque_latency_s,
                               speed_feedback_gain=c.speed_feedback_gain,

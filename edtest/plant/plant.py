@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
+from dataclasses import dataclass
 
 import numpy as np
 from numba.extending import register_jitable
@@ -70,58 +71,63 @@ from edtest.plant.eds import (
     torque_time_constant_s,
 )
 from edtest.plant.thermal import heat_split_w, node_step
+from edtest.slots import Layout
 
-#: Parameters (``PlantModel.p``), SI.
-(P_EDS_MAX_TORQUE_NM, P_EDS_MAX_POWER_W, P_EDS_MAX_SPEED_RADPS, P_EDS_REGEN_TORQUE_NM,
- P_EDS_REGEN_POWER_W, P_EDS_TAU_S, P_EDS_KT_NM_PER_A, P_EDS_R_PHASE_OHM, P_ROTOR_J_KGM2,
- P_WINDING_C_J_PER_K, P_WINDING_R_K_PER_W, P_INVERTER_C_J_PER_K, P_INVERTER_R_K_PER_W,
- P_INVERTER_SHARE, P_COOLANT_C, P_DYNO_J_KGM2, P_DYNO_BW_HZ, P_GB_RATIO, P_GB_EFF,
- P_DYNO_MAX_TORQUE_NM, P_DYNO_MAX_SPEED_RADPS, P_CMD_DELAY_S, P_MEAS_DELAY_S, P_JITTER_S,
- N_P) = range(25)
+@dataclass(frozen=True)
+class PlantDerived:
+    """Plant parameters computed from the records (slots of ``PlantConstants.p`` beside theirs)."""
 
-#: State (``PlantState.x``).
-(X_TICK, X_SPEED_RADPS, X_TORQUE_NM, X_SHAFT_TORQUE_NM, X_DYNO_TORQUE_NM, X_WINDING_C,
- X_INVERTER_C, X_DC_VOLTAGE_V, X_DC_CURRENT_A, X_MECH_POWER_W, X_STATUS, N_X) = range(12)
+    eds_max_speed_radps: float
+    eds_torque_tau_s: float  # first-order lag of the torque loop, tau = t90 / ln 10
+    dyno_max_speed_radps: float
 
-PlantModel = namedtuple("PlantModel", ["p", "map_speed_rpm", "map_torque_nm", "map_eta"])
-PlantModel.__doc__ = """Plant parameters: ``p`` float64[N_P] and the efficiency map arrays."""
+
+@dataclass(frozen=True)
+class PlantVars:
+    """The plant's state variables (slots of ``PlantState.x``) and their values at rest."""
+
+    tick: float = 0.0
+    speed_radps: float = 0.0
+    torque_nm: float = 0.0  # air-gap torque of the EDS
+    shaft_torque_nm: float = 0.0
+    dyno_torque_nm: float = 0.0
+    winding_temp_c: float = 0.0
+    inverter_temp_c: float = 0.0
+    dc_voltage_v: float = 0.0
+    dc_current_a: float = 0.0
+    mech_power_w: float = 0.0
+    status: float = 0.0
+
+
+#: Parameter vector ``PlantConstants.p``: every float field of EdsParams (EDS_*), DynoParams (DYNO_*),
+#: BenchDelays and PlantDerived, in order (``PLANT_PARAMS.table()`` lists names, units, sources).
+PLANT_PARAMS = Layout("PlantParams", eds=(EdsParams, "EDS_"), dyno=(DynoParams, "DYNO_"),
+                      delays=(BenchDelays, ""), derived=(PlantDerived, ""))
+P = PLANT_PARAMS.index
+N_P = len(PLANT_PARAMS)
+
+#: State vector ``PlantState.x``.
+PLANT_STATE = Layout("PlantStateSlots", x=(PlantVars, ""))
+X = PLANT_STATE.index
+N_X = len(PLANT_STATE)
+
+PlantConstants = namedtuple("PlantConstants", ["p", "map_speed_rpm", "map_torque_nm", "map_eta"])
+PlantConstants.__doc__ = """Plant parameters: ``p`` float64[N_P] and the efficiency map arrays."""
 
 PlantState = namedtuple("PlantState", ["x", "cmd_buf", "meas_buf", "cmd_now", "out_now"])
 PlantState.__doc__ = """Plant state: ``x`` float64[N_X], the two delay lines, two scratch rows."""
 
 
 def plant_params(eds: EdsParams, dyno: DynoParams, delays: BenchDelays) -> np.ndarray:
-    """The parameter vector ``PlantModel.p`` from the plain parameter records."""
-    p = np.zeros(N_P, dtype=np.float64)
-    p[P_EDS_MAX_TORQUE_NM] = eds.max_torque_nm
-    p[P_EDS_MAX_POWER_W] = eds.max_power_w
-    p[P_EDS_MAX_SPEED_RADPS] = eds.max_speed_rpm / RPM_PER_RADPS
-    p[P_EDS_REGEN_TORQUE_NM] = eds.max_regen_torque_nm
-    p[P_EDS_REGEN_POWER_W] = eds.max_regen_power_w
-    p[P_EDS_TAU_S] = torque_time_constant_s(eds.torque_t90_s)
-    p[P_EDS_KT_NM_PER_A] = eds.torque_constant_nm_per_a
-    p[P_EDS_R_PHASE_OHM] = eds.winding_resistance_ohm
-    p[P_ROTOR_J_KGM2] = eds.rotor_inertia_kgm2
-    p[P_WINDING_C_J_PER_K] = eds.winding_heat_capacity_j_per_k
-    p[P_WINDING_R_K_PER_W] = eds.winding_thermal_resistance_k_per_w
-    p[P_INVERTER_C_J_PER_K] = eds.inverter_heat_capacity_j_per_k
-    p[P_INVERTER_R_K_PER_W] = eds.inverter_thermal_resistance_k_per_w
-    p[P_INVERTER_SHARE] = eds.inverter_loss_share
-    p[P_COOLANT_C] = eds.coolant_temp_c
-    p[P_DYNO_J_KGM2] = dyno.inertia_kgm2
-    p[P_DYNO_BW_HZ] = dyno.speed_bandwidth_hz
-    p[P_GB_RATIO] = dyno.gearbox_ratio
-    p[P_GB_EFF] = dyno.gearbox_efficiency
-    p[P_DYNO_MAX_TORQUE_NM] = dyno.max_torque_nm
-    p[P_DYNO_MAX_SPEED_RADPS] = dyno.max_speed_rpm / RPM_PER_RADPS
-    p[P_CMD_DELAY_S] = delays.command_delay_s
-    p[P_MEAS_DELAY_S] = delays.measurement_delay_s
-    p[P_JITTER_S] = delays.jitter_s
-    return p
+    """The parameter vector ``PlantConstants.p`` from the plain parameter records."""
+    derived = PlantDerived(eds_max_speed_radps=eds.max_speed_rpm / RPM_PER_RADPS,
+                           eds_torque_tau_s=torque_time_constant_s(eds.torque_t90_s),
+                           dyno_max_speed_radps=dyno.max_speed_rpm / RPM_PER_RADPS)
+    return PLANT_PARAMS.pack(eds=eds, dyno=dyno, delays=delays, derived=derived)
 
 
 def make_plant(eds: EdsParams, dyno: DynoParams, delays: BenchDelays, dt_s: float,
-               prepared_cmd: np.ndarray) -> tuple[PlantModel, PlantState]:
+               prepared_cmd: np.ndarray) -> tuple[PlantConstants, PlantState]:
     """A plant at rest (speed 0, torque 0, temperatures at their initial value).
 
     Parameters
@@ -135,11 +141,10 @@ def make_plant(eds: EdsParams, dyno: DynoParams, delays: BenchDelays, dt_s: floa
         its initial state, enable 0), filling the command delay line.
     """
     speed, torque, eta = map_arrays(eds)
-    model = PlantModel(plant_params(eds, dyno, delays), speed, torque, eta)
-    x = np.zeros(N_X, dtype=np.float64)
-    x[X_WINDING_C] = eds.initial_temp_c
-    x[X_INVERTER_C] = eds.initial_temp_c
-    x[X_DC_VOLTAGE_V] = prepared_cmd[CMD_BAT_VOLTAGE_V]
+    model = PlantConstants(plant_params(eds, dyno, delays), speed, torque, eta)
+    x = PLANT_STATE.pack(x=PlantVars(winding_temp_c=eds.initial_temp_c,
+                                     inverter_temp_c=eds.initial_temp_c,
+                                     dc_voltage_v=float(prepared_cmd[CMD_BAT_VOLTAGE_V])))
     out = np.zeros(N_MEAS, dtype=np.float64)
     plant_outputs(x, out)
     state = PlantState(
@@ -155,19 +160,19 @@ def make_plant(eds: EdsParams, dyno: DynoParams, delays: BenchDelays, dt_s: floa
 @register_jitable
 def plant_outputs(x: np.ndarray, out: np.ndarray) -> None:
     """The plant's undelayed outputs (a measurement vector) from its state."""
-    out[MEAS_SPEED_RPM] = x[X_SPEED_RADPS] * RPM_PER_RADPS
-    out[MEAS_TORQUE_NM] = x[X_SHAFT_TORQUE_NM]
-    out[MEAS_DC_VOLTAGE_V] = x[X_DC_VOLTAGE_V]
-    out[MEAS_DC_CURRENT_A] = x[X_DC_CURRENT_A]
-    out[MEAS_WINDING_TEMP_C] = x[X_WINDING_C]
-    out[MEAS_INVERTER_TEMP_C] = x[X_INVERTER_C]
+    out[MEAS_SPEED_RPM] = x[X.SPEED_RADPS] * RPM_PER_RADPS
+    out[MEAS_TORQUE_NM] = x[X.SHAFT_TORQUE_NM]
+    out[MEAS_DC_VOLTAGE_V] = x[X.DC_VOLTAGE_V]
+    out[MEAS_DC_CURRENT_A] = x[X.DC_CURRENT_A]
+    out[MEAS_WINDING_TEMP_C] = x[X.WINDING_TEMP_C]
+    out[MEAS_INVERTER_TEMP_C] = x[X.INVERTER_TEMP_C]
     out[MEAS_FAULT_BITS] = 0.0
-    out[MEAS_STATUS_BITS] = x[X_STATUS]
+    out[MEAS_STATUS_BITS] = x[X.STATUS]
     out[MEAS_FEEDBACK_AGE_S] = 0.0
 
 
 @register_jitable
-def plant_step(m: PlantModel, s: PlantState, cmd: np.ndarray, u_cmd: float, u_meas: float,
+def plant_step(m: PlantConstants, s: PlantState, cmd: np.ndarray, u_cmd: float, u_meas: float,
                dt_s: float, meas: np.ndarray) -> None:
     """Advance the plant one tick of ``dt_s`` and write the newest measurement into ``meas``.
 
@@ -189,35 +194,36 @@ def plant_step(m: PlantModel, s: PlantState, cmd: np.ndarray, u_cmd: float, u_me
     p = m.p
     x = s.x
     c = s.cmd_now
-    tick = int(x[X_TICK])
+    tick = int(x[X.TICK])
     ring_push(s.cmd_buf, tick, cmd)
-    ring_read(s.cmd_buf, tick, (p[P_CMD_DELAY_S] + u_cmd * p[P_JITTER_S]) / dt_s, c)
+    ring_read(s.cmd_buf, tick, (p[P.COMMAND_DELAY_S] + u_cmd * p[P.JITTER_S]) / dt_s, c)
     enabled = c[CMD_ENABLE] >= 0.5
     status = 0
 
     # EDS torque loop: envelope at the current speed, first-order lag
-    w0 = x[X_SPEED_RADPS]
-    t_max, t_min = torque_envelope(w0, p[P_EDS_MAX_TORQUE_NM], p[P_EDS_MAX_POWER_W],
-                                   p[P_EDS_MAX_SPEED_RADPS], p[P_EDS_REGEN_TORQUE_NM],
-                                   p[P_EDS_REGEN_POWER_W])
+    w0 = x[X.SPEED_RADPS]
+    t_max, t_min = torque_envelope(w0, p[P.EDS_MAX_TORQUE_NM], p[P.EDS_MAX_POWER_W],
+                                   p[P.EDS_MAX_SPEED_RADPS], p[P.EDS_MAX_REGEN_TORQUE_NM],
+                                   p[P.EDS_MAX_REGEN_POWER_W])
     target = 0.0
     if enabled:
         target, clipped = clip_torque(c[CMD_TORQUE_NM], t_max, t_min)
         if clipped:
             status |= STATUS_TORQUE_LIMITED
-    tau = p[P_EDS_TAU_S]
-    t0 = x[X_TORQUE_NM]
+    tau = p[P.EDS_TORQUE_TAU_S]
+    t0 = x[X.TORQUE_NM]
     decay = math.exp(-dt_s / tau) if tau > 0.0 else 0.0
     t1 = target + (t0 - target) * decay
     t_mean = target + (t0 - target) * ((1.0 - decay) * tau / dt_s if tau > 0.0 else 0.0)
 
     # dynamometer speed loop
     w_cmd = c[CMD_SPEED_RPM] / RPM_PER_RADPS if enabled else 0.0
-    w_lim = p[P_DYNO_MAX_SPEED_RADPS]
+    w_lim = p[P.DYNO_MAX_SPEED_RADPS]
     w_cmd = min(max(w_cmd, -w_lim), w_lim)
     w1, accel, t_dm, t_dyno, dyno_limited = dyno_step(
-        w0, w_cmd, t_mean, dt_s, p[P_DYNO_J_KGM2], p[P_ROTOR_J_KGM2], p[P_DYNO_BW_HZ],
-        p[P_GB_RATIO], p[P_GB_EFF], p[P_DYNO_MAX_TORQUE_NM])
+        w0, w_cmd, t_mean, dt_s, p[P.DYNO_INERTIA_KGM2], p[P.EDS_ROTOR_INERTIA_KGM2],
+        p[P.DYNO_SPEED_BANDWIDTH_HZ], p[P.DYNO_GEARBOX_RATIO], p[P.DYNO_GEARBOX_EFFICIENCY],
+        p[P.DYNO_MAX_TORQUE_NM])
     if dyno_limited:
         status |= STATUS_DYNO_LIMITED
 
@@ -237,29 +243,33 @@ def plant_step(m: PlantModel, s: PlantState, cmd: np.ndarray, u_cmd: float, u_me
         p_dc = voltage * current
 
     # thermal
-    q_w, q_i = heat_split_w(t1, p_dc - p_mech, p[P_EDS_KT_NM_PER_A], p[P_EDS_R_PHASE_OHM],
-                            p[P_INVERTER_SHARE])
-    x[X_WINDING_C] = node_step(x[X_WINDING_C], q_w, p[P_WINDING_R_K_PER_W],
-                               p[P_WINDING_C_J_PER_K], p[P_COOLANT_C], dt_s)
-    x[X_INVERTER_C] = node_step(x[X_INVERTER_C], q_i, p[P_INVERTER_R_K_PER_W],
-                                p[P_INVERTER_C_J_PER_K], p[P_COOLANT_C], dt_s)
+    q_w, q_i = heat_split_w(t1, p_dc - p_mech, p[P.EDS_TORQUE_CONSTANT_NM_PER_A],
+                            p[P.EDS_WINDING_RESISTANCE_OHM], p[P.EDS_INVERTER_LOSS_SHARE])
+    x[X.WINDING_TEMP_C] = node_step(x[X.WINDING_TEMP_C], q_w,
+                                    p[P.EDS_WINDING_THERMAL_RESISTANCE_K_PER_W],
+                                    p[P.EDS_WINDING_HEAT_CAPACITY_J_PER_K], p[P.EDS_COOLANT_TEMP_C],
+                                    dt_s)
+    x[X.INVERTER_TEMP_C] = node_step(x[X.INVERTER_TEMP_C], q_i,
+                                     p[P.EDS_INVERTER_THERMAL_RESISTANCE_K_PER_W],
+                                     p[P.EDS_INVERTER_HEAT_CAPACITY_J_PER_K],
+                                     p[P.EDS_COOLANT_TEMP_C], dt_s)
 
-    x[X_SPEED_RADPS] = w1
-    x[X_TORQUE_NM] = t1
-    x[X_SHAFT_TORQUE_NM] = t1 - p[P_ROTOR_J_KGM2] * accel
-    x[X_DYNO_TORQUE_NM] = t_dyno
-    x[X_DC_VOLTAGE_V] = voltage
-    x[X_DC_CURRENT_A] = current
-    x[X_MECH_POWER_W] = p_mech
-    x[X_STATUS] = status
+    x[X.SPEED_RADPS] = w1
+    x[X.TORQUE_NM] = t1
+    x[X.SHAFT_TORQUE_NM] = t1 - p[P.EDS_ROTOR_INERTIA_KGM2] * accel
+    x[X.DYNO_TORQUE_NM] = t_dyno
+    x[X.DC_VOLTAGE_V] = voltage
+    x[X.DC_CURRENT_A] = current
+    x[X.MECH_POWER_W] = p_mech
+    x[X.STATUS] = status
     tick += 1
-    x[X_TICK] = tick
+    x[X.TICK] = tick
 
     # outputs through the measurement delay line
     y = s.out_now
     plant_outputs(x, y)
     ring_push(s.meas_buf, tick, y)
-    delay_ticks = (p[P_MEAS_DELAY_S] + u_meas * p[P_JITTER_S]) / dt_s
+    delay_ticks = (p[P.MEASUREMENT_DELAY_S] + u_meas * p[P.JITTER_S]) / dt_s
     ring_read(s.meas_buf, tick, delay_ticks, meas)
     meas[MEAS_FAULT_BITS] = ring_nearest(s.meas_buf, tick, delay_ticks, MEAS_FAULT_BITS)
     meas[MEAS_STATUS_BITS] = ring_nearest(s.meas_buf, tick, delay_ticks, MEAS_STATUS_BITS)

@@ -23,13 +23,7 @@ import numpy as np
 from edtest.bench.base import Bench
 from edtest.run.block import run_block
 from edtest.control.monitor import stop_message
-from edtest.control.system import (
-    CP_DT_S,
-    CS_STOP_CODE,
-    CS_STOP_LIMIT,
-    CS_STOP_VALUE,
-    ControlSystem,
-)
+from edtest.control.system import CP, CS, ControlSystem
 from edtest.errors import BenchError
 from edtest.params import Termination
 from edtest.record import STOP_TEXT, StopCode, StopReason
@@ -172,7 +166,9 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
         Rows of look-ahead the controller needs past a chunk's last step (taken from the start of
         the next repetition).
     termination
-        Cycle count limit (SOC threshold and time limit are checked in the control step).
+        The test's ends; every stop rule (limits, SOC threshold, time, cycle count) is decided
+        in the control step by :func:`edtest.control.monitor.stop_rule`; this loop sets the
+        step at which the cycle count is driven.
     chunk_steps
         Control steps per ``run_block`` call at least; on a bench faster than real time the
         chunks grow (up to a whole cycle) while one takes less than ``CHUNK_WALL_S`` of wall time,
@@ -185,7 +181,7 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
     n_cycle = int(cycle_block.shape[0])
     reps = 1 + (lookahead + n_cycle - 1) // n_cycle
     ext = np.ascontiguousarray(np.concatenate([cycle_block] * (reps + 1))[: n_cycle + lookahead])
-    dt = float(control.model.p[CP_DT_S])
+    dt = float(control.model.p[CP.DT_S])
     soc0 = control.soc
     rec = recording if recording is not None else initial_recording(n_cycle, termination)
     t0 = time.perf_counter()
@@ -196,6 +192,9 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
     chunk = max(1, chunk_steps)
     stop_value = stop_limit = 0.0
     message = ""
+    # the cycle count is one of the stop rules the control step decides (control.monitor.stop_rule)
+    control.state[CS.CYCLES_END_STEP] = (math.inf if termination.max_cycles is None
+                                         else step0 + termination.max_cycles * n_cycle)
     try:
         while code == 0:
             control.cycle_index = cycle
@@ -223,13 +222,10 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
                     progress(cycle, control.soc, elapsed,
                              _eta_s(soc0, control.soc, elapsed, control.time_s, done, termination))
             if code != 0:
-                stop_value = float(control.state[CS_STOP_VALUE])
-                stop_limit = float(control.state[CS_STOP_LIMIT])
+                stop_value = float(control.state[CS.STOP_VALUE])
+                stop_limit = float(control.state[CS.STOP_LIMIT])
                 break
             cycle += 1
-            if termination.max_cycles is not None and cycle >= termination.max_cycles:
-                code = int(StopCode.MAX_CYCLES)
-                break
             faster_than_real_time = wall_per_step < 0.1 * dt  # measured: the bench waits on no one
             _size_for_rest(rec, n_cycle, cycle, soc0, control.soc, termination,
                            populate_pages=faster_than_real_time)
@@ -237,11 +233,10 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
         code = int(StopCode.INTERRUPTED)
         rec.n = min(control.step - step0, rec.capacity)  # every row written counted a step
     stop_time = max(control.step - 1, 0) * dt
-    if int(control.state[CS_STOP_CODE]) == code and code != 0 and not message:
+    if int(control.state[CS.STOP_CODE]) == code and code != 0 and not message:
         message = stop_message(code, stop_value, stop_limit, stop_time)
     elif not message:
         message = f"{STOP_TEXT[StopCode(code)]} at t = {stop_time:.2f} s"
-    driven = cycle - 1 if code == int(StopCode.MAX_CYCLES) else cycle
-    stop = StopReason(StopCode(code), message, stop_time, driven)
-    completed = cycle + 1 if (code != int(StopCode.MAX_CYCLES) and k0 >= n_cycle) else cycle
+    stop = StopReason(StopCode(code), message, stop_time, cycle)
+    completed = cycle + 1 if k0 >= n_cycle else cycle
     return LoopResult(rec.data(), stop, completed, time.perf_counter() - t0)

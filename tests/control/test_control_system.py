@@ -20,14 +20,7 @@ from edtest.vectors import (
     N_MEAS,
 )
 from edtest.control.preview import D_CYCLE_TIME_S, D_SPEED_KMH, D_SPEED_RPM, D_TORQUE_NM, N_DEMAND
-from edtest.control.system import (
-    CS_SOC,
-    CS_STEP,
-    CS_STOP_LIMIT,
-    CS_STOP_VALUE,
-    control_step,
-    make_control,
-)
+from edtest.control.system import CS, control_step, make_control
 from edtest.params import BatteryParams, ControlParams, Limits, TestSetup, Termination
 from edtest.record import StopCode
 from edtest.signals import CHANNEL_INDEX, N_CHANNELS
@@ -53,7 +46,7 @@ def measured(u=600.0, i=100.0, speed=1000.0, torque=480.0):
 
 def step(setup, meas, k=3):
     c = make_control(setup)
-    c.state[CS_SOC] = setup.battery.initial_soc
+    c.state[CS.SOC] = setup.battery.initial_soc
     row = np.zeros(N_CHANNELS)
     code = control_step(k, block(), c.model, c.state, meas, c.cmd, row)
     return code, c, row
@@ -80,7 +73,7 @@ def test_one_step_by_hand():
 
 def test_time_is_exact_from_the_step_count():
     c = make_control(TestSetup())
-    c.state[CS_STEP] = 4_000_000
+    c.state[CS.STEP] = 4_000_000
     row = np.zeros(N_CHANNELS)
     control_step(0, block(), c.model, c.state, measured(i=0.0), c.cmd, row)
     assert row[CHANNEL_INDEX["time_s"]] == 40_000.0
@@ -104,4 +97,4 @@ def test_limit_stop_sends_the_safe_command():
     code, c, row = step(setup, measured())
     assert code == int(StopCode.LIMIT_SPEED)
     assert (c.cmd[CMD_SPEED_RPM], c.cmd[CMD_TORQUE_NM], c.cmd[CMD_ENABLE]) == (0.0, 0.0, 0.0)
-    assert (c.state[CS_STOP_VALUE], c.state[CS_STOP_LIMIT]) == (1000.0, 900.0)  # value and limit for the message
+    assert (c.state[CS.STOP_VALUE], c.state[CS.STOP_LIMIT]) == (1000.0, 900.0)  # value and limit for the message

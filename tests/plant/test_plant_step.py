@@ -26,7 +26,7 @@ from edtest.vectors import (
 )
 from edtest.params import BenchDelays, DynoParams, EdsParams
 from edtest.plant.eds import map_efficiency
-from edtest.plant.plant import X_MECH_POWER_W, X_SPEED_RADPS, X_TORQUE_NM, make_plant, plant_step
+from edtest.plant.plant import X, make_plant, plant_step
 
 DT = 0.01
 RPM = 60.0 / (2.0 * math.pi)
@@ -62,7 +62,7 @@ def test_rest_state_measures_the_battery_set_point():
 
 def test_torque_step_t90_equals_the_setting_within_one_step():
     model, state = plant()
-    state.x[X_SPEED_RADPS] = 1000.0 / RPM  # the dyno holds 1000 rpm
+    state.x[X.SPEED_RADPS] = 1000.0 / RPM  # the dyno holds 1000 rpm
     rows = run(model, state, command(1000.0, 1000.0), 30)
     first = int(np.argmax(rows[:, MEAS_TORQUE_NM] >= 900.0))
     assert abs((first + 1) * DT - 0.060) <= DT
@@ -71,7 +71,7 @@ def test_torque_step_t90_equals_the_setting_within_one_step():
 
 def test_command_and_measurement_delays():
     model, state = plant(BenchDelays(0.020, 0.010, 0.0), before=command(1000.0, 0.0))
-    state.x[X_SPEED_RADPS] = 1000.0 / RPM
+    state.x[X.SPEED_RADPS] = 1000.0 / RPM
     rows = run(model, state, command(1000.0, 1000.0), 6)
     # command sent at tick 0 acts from tick 2 (20 ms), seen 1 tick later (10 ms)
     assert list(rows[:3, MEAS_TORQUE_NM]) == [0.0, 0.0, 0.0]
@@ -82,10 +82,10 @@ def test_command_and_measurement_delays():
 
 def test_dc_power_through_the_map_and_voltage_sag():
     model, state = plant()
-    state.x[X_SPEED_RADPS] = 1500.0 / RPM
-    state.x[X_TORQUE_NM] = 800.0
+    state.x[X.SPEED_RADPS] = 1500.0 / RPM
+    state.x[X.TORQUE_NM] = 800.0
     meas = run(model, state, command(1500.0, 800.0), 1)[-1]
-    p_mech = state.x[X_MECH_POWER_W]
+    p_mech = state.x[X.MECH_POWER_W]
     assert p_mech == pytest.approx(800.0 * 1500.0 / RPM)
     eta = map_efficiency(1500.0, 800.0, model.map_speed_rpm, model.map_torque_nm, model.map_eta)
     p_dc = p_mech / eta
@@ -96,19 +96,19 @@ def test_dc_power_through_the_map_and_voltage_sag():
 
 def test_battery_current_limit_derates_the_torque_and_is_reported():
     model, state = plant()
-    state.x[X_SPEED_RADPS] = 1500.0 / RPM
-    state.x[X_TORQUE_NM] = 800.0
+    state.x[X.SPEED_RADPS] = 1500.0 / RPM
+    state.x[X.TORQUE_NM] = 800.0
     meas = run(model, state, command(1500.0, 800.0, max_discharge_a=100.0), 1)[-1]
     assert meas[MEAS_DC_CURRENT_A] == 100.0
     assert int(meas[MEAS_STATUS_BITS]) & STATUS_CURRENT_LIMITED
     eta = map_efficiency(1500.0, 800.0, model.map_speed_rpm, model.map_torque_nm, model.map_eta)
     # the shaft power is what 100 A at 624 V gives through eta
-    assert state.x[X_MECH_POWER_W] == pytest.approx(100.0 * 624.0 * eta, rel=1e-9)
+    assert state.x[X.MECH_POWER_W] == pytest.approx(100.0 * 624.0 * eta, rel=1e-9)
 
 
 def test_torque_beyond_the_envelope_is_clipped_and_reported():
     model, state = plant()
-    state.x[X_SPEED_RADPS] = 2000.0 / RPM
+    state.x[X.SPEED_RADPS] = 2000.0 / RPM
     meas = run(model, state, command(2000.0, 2500.0), 50)[-1]
     assert int(meas[MEAS_STATUS_BITS]) & STATUS_TORQUE_LIMITED
     assert meas[MEAS_TORQUE_NM] == pytest.approx(250_000.0 / (2000.0 / RPM), rel=1e-3)
@@ -116,7 +116,7 @@ def test_torque_beyond_the_envelope_is_clipped_and_reported():
 
 def test_disable_brings_torque_and_speed_to_zero():
     model, state = plant()
-    state.x[X_SPEED_RADPS] = 100.0
-    state.x[X_TORQUE_NM] = 500.0
+    state.x[X.SPEED_RADPS] = 100.0
+    state.x[X.TORQUE_NM] = 500.0
     meas = run(model, state, command(1000.0, 500.0, enable=0.0), 300)[-1]
     assert abs(meas[MEAS_TORQUE_NM]) < 1e-6 and abs(meas[MEAS_SPEED_RPM]) < 1e-6
