@@ -94,7 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run a test plan on a bench and write its report")
     p.add_argument("plan", help="test plan YAML")
-    p.add_argument("--bench", default="sim", help="sim | virtual | can0 | <interface>:<channel>")
+    p.add_argument("--bench", default="sim",
+                   help="sim | virtual | can0 | <interface>:<channel> | NAME:ARGS of a bench plug-in")
     p.add_argument("--bench-profile", default=None,
                    help="CAN benches: bench profile YAML for your own DBC (default: the shipped one)")
     p.add_argument("--realtime", action="store_true",
@@ -112,7 +113,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("cycles", help="list the built-in driving cycles with their statistics")
     p.set_defaults(func=_cycles)
+
+    p = sub.add_parser("plugins", help="list the installed benches, check types and battery models")
+    p.set_defaults(func=_plugins)
     return parser
+
+
+def _plugins(args: argparse.Namespace) -> int:
+    from edtest.plugins import plugins_command
+
+    return plugins_command()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -62,7 +62,8 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group.addoption("--testplan", action="append", default=[], metavar="PATH",
                     help="run this test plan (YAML); repeatable")
     group.addoption("--bench", default="sim", metavar="SPEC",
-                    help="bench: sim (default), virtual, can0 or <python-can interface>:<channel>")
+                    help="bench: sim (default), virtual, can0, <python-can interface>:<channel> "
+                         "or NAME:ARGS of an installed bench plug-in (edtest plugins)")
     group.addoption("--bench-profile", default=None, metavar="PATH",
                     help="CAN benches: bench profile YAML mapping the bench's signals to your own "
                          "DBC (default: the shipped edtest_bench.dbc profile)")
@@ -93,13 +94,14 @@ def pytest_configure(config: pytest.Config) -> None:
         except PlanError as error:
             errors.append(str(error))
     spec = config.getoption("bench")
-    if wanted and spec.strip() not in ("sim", "virtual"):
-        try:  # a real CAN interface: reach it now, so a missing one is a usage error up front
-            from edtest.bench.factory import open_bus, parse_bench_spec
+    if wanted:
+        try:  # an unknown bench is a usage error up front; a real CAN interface is reached now
+            from edtest.bench.factory import open_bus
+            from edtest.plugins import BARE_NAME_BENCH, PYTHON_CAN_BENCH, resolve_bench
 
-            parse_bench_spec(spec)
-            if not errors:
-                open_bus(spec).shutdown()
+            entry, args = resolve_bench(spec)
+            if entry.name in (BARE_NAME_BENCH, PYTHON_CAN_BENCH) and not errors:
+                open_bus(args if entry.name == PYTHON_CAN_BENCH else f"socketcan:{args}").shutdown()
         except BenchConnectionError as error:
             errors.append(str(error))
     profile = config.getoption("bench_profile")

@@ -33,7 +33,7 @@ from pathlib import Path
 LAYERS: dict[str, int] = {
     # ground floor: contracts, units, errors, parameters, plain data
     "edtest": 0, "constants": 0, "errors": 0, "params": 0, "signals": 0, "yamlmarks": 0,
-    "vectors": 0, "record": 0, "slots": 0,
+    "vectors": 0, "record": 0, "slots": 0, "plugins": 0,
     "data": 0,  # edtest/data/eds/make_map.py: a script that writes the shipped map
     "cycles": 1,
     "vehicle": 2,
@@ -47,7 +47,6 @@ LAYERS: dict[str, int] = {
     "checks": 8,
     "report": 9,
     "plan": 10,
-    "plugins": 10,
     "fit": 10,
     # the composition root and its adapters
     "session": 11, "cli": 11, "pytest_plugin": 11, "__main__": 11,

@@ -11,7 +11,11 @@ spec                        bench
 ``can0`` (any bare name)    SocketCAN channel ``can0``, real time
 ``<interface>:<channel>``   any python-can interface: ``pcan:PCAN_USBBUS1``, ``kvaser:0``,
                             ``vector:0``, ``slcan:/dev/ttyACM0``, ``virtual:lab``, ...
+``NAME:ARGS``               any installed bench plug-in (entry point group ``edtest.benches``)
 ==========================  ==================================================================
+
+Every row is an entry point (edtest's ``pyproject.toml``), dispatched by :func:`open_bench`
+through :func:`edtest.plugins.resolve_bench`, the same way as a lab's own bench package.
 
 A bus that cannot be opened raises :class:`~edtest.errors.BenchConnectionError` with one line
 naming the bench, the interface and channel, and what to check.
@@ -33,6 +37,7 @@ from edtest.bench.base import Bench, BenchIdentity
 from edtest.bench.profile import BenchProfile, load_profile
 from edtest.errors import BenchConnectionError
 from edtest.params import TestSetup
+from edtest.plugins import BenchFactory, BenchRequest, resolve_bench
 
 if TYPE_CHECKING:
     from edtest.bench.can import CanBench
@@ -138,12 +143,13 @@ def open_bench(
     realtime: bool | None = None,
     profile: BenchProfile | str | Path | None = None,
 ) -> Bench:
-    """Open the bench named by ``spec`` for ``setup``.
+    """Open the bench named by ``spec`` for ``setup``, through the ``edtest.benches`` entry points.
 
     Parameters
     ----------
     spec
-        ``sim``, ``virtual``, ``can0`` or ``<interface>:<channel>``.
+        ``sim``, ``virtual``, ``can0``, ``<interface>:<channel>`` or ``NAME:ARGS`` of any
+        installed bench plug-in (:func:`edtest.plugins.resolve_bench`).
     setup
         The test setup.
     log_dir
@@ -155,20 +161,77 @@ def open_bench(
     profile
         Bench profile (path or loaded); None: the shipped default for ``edtest_bench.dbc``.
     """
+    ep, args = resolve_bench(spec)
+    try:
+        factory: BenchFactory = ep.load()
+    except Exception as error:  # a broken plug-in: say which one
+        raise BenchConnectionError(f"bench {spec}: the bench plug-in {ep.name} = {ep.value} "
+                                   f"cannot be loaded ({type(error).__name__}: {error})") from None
+    bench = factory(args, setup, BenchRequest(spec.strip(), log_dir, realtime, profile))
+    if not isinstance(bench, Bench):
+        raise BenchConnectionError(f"bench {spec}: the bench plug-in {ep.name} = {ep.value} "
+                                   f"returned {type(bench).__name__}, not an edtest Bench")
+    return bench
+
+
+# --- the shipped benches, registered in pyproject.toml like any lab's plug-in ------------------
+def sim_bench(args: str, setup: TestSetup, request: BenchRequest) -> Bench:
+    """``--bench sim``: the simulated plant in one compiled kernel."""
+    from edtest.bench.sim import SimBench
+
+    if args:
+        raise BenchConnectionError(f"bench {request.spec}: the sim bench takes no arguments")
+    return SimBench(setup)
+
+
+def virtual_bench(args: str, setup: TestSetup, request: BenchRequest) -> Bench:
+    """``--bench virtual``: CanBench and the bench emulator on python-can's ``virtual`` bus.
+
+    ``virtual:NAME`` is python-can's virtual channel NAME (as ``<interface>:<channel>``), where
+    e.g. ``python -m edtest.emulate --bench virtual:NAME`` answers.
+    """
+    if args:  # virtual:NAME: python-can's virtual channel NAME, a CAN bench without emulator
+        return _can_bench("virtual", args, setup, request)
+    prof = _profile(request)
+    return open_virtual_bench(setup, profile=prof, log_dir=request.log_dir,
+                              realtime=bool(request.realtime))
+
+
+def socketcan_bench(args: str, setup: TestSetup, request: BenchRequest) -> Bench:
+    """``--bench can0`` / ``socketcan:can0``: a real bench on a SocketCAN channel."""
+    if not args:
+        raise BenchConnectionError(f"bench {request.spec}: no channel after 'socketcan:'")
+    return _can_bench("socketcan", args, setup, request)
+
+
+def python_can_bench(args: str, setup: TestSetup, request: BenchRequest) -> Bench:
+    """``--bench <interface>:<channel>`` (or ``can:<interface>:<channel>``): any python-can bus."""
+    interface, channel = parse_bench_spec(args)
+    return _can_bench(interface, channel, setup, request)
+
+
+def _bus_spec(interface: str, channel: str, spec: str) -> str:
+    """The user's own spec where it names this bus (``can0``), for the messages; else canonical."""
+    try:
+        if parse_bench_spec(spec) == (interface, channel):
+            return spec.strip()
+    except BenchConnectionError:
+        pass
+    return f"{interface}:{channel}"
+
+
+def _profile(request: BenchRequest) -> BenchProfile:
+    prof = request.profile
+    return prof if isinstance(prof, BenchProfile) else load_profile(prof)
+
+
+def _can_bench(interface: str, channel: str, setup: TestSetup, request: BenchRequest) -> Bench:
     from edtest.bench.can import CanBench
 
-    kind = spec.strip()
-    if kind == "sim":
-        from edtest.bench.sim import SimBench
-
-        return SimBench(setup)
-    prof = profile if isinstance(profile, BenchProfile) else load_profile(profile)
-    if kind == "virtual":
-        return open_virtual_bench(setup, profile=prof, log_dir=log_dir, realtime=bool(realtime))
-    interface, channel = parse_bench_spec(kind)
-    bus = open_bus(kind, bitrate=prof.bitrate)
-    log_root = _log_root(log_dir)
-    rt = True if realtime is None else realtime
+    prof = _profile(request)
+    bus = open_bus(_bus_spec(interface, channel, request.spec), bitrate=prof.bitrate)
+    log_root = _log_root(request.log_dir)
+    rt = True if request.realtime is None else request.realtime
     identity = BenchIdentity(f"{interface}:{channel}", f"CAN bench on python-can {interface} channel {channel}",
                              {**_details(prof), "interface": interface, "channel": channel,
                               "bitrate": str(prof.bitrate)})

@@ -157,7 +157,10 @@ def get_check_type(type_name: str) -> CheckType | None:
 
 
 def _load_builtins() -> None:
-    import edtest.checks.validators  # noqa: F401  (registers the built-in types)
+    """Import every check-type module of the ``edtest.checks`` entry points (edtest's own too)."""
+    from edtest.plugins import load_check_modules
+
+    load_check_modules()
 
 
 # --- results ----------------------------------------------------------------------------------
