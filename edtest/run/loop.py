@@ -216,7 +216,7 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
                 wall_per_step = (time.perf_counter() - t_chunk) / max(steps, 1)
                 if wall_per_step * chunk < CHUNK_WALL_S:  # a fast bench: longer chunks
                     chunk = min(n_cycle, max(chunk, int(CHUNK_WALL_S / max(wall_per_step, 1e-9))))
-                if progress is not None and code == 0:
+                if progress is not None and (code == 0 or StopCode(code).completed):
                     elapsed = time.perf_counter() - t0
                     done = cycle + k0 / n_cycle
                     progress(cycle, control.soc, elapsed,
