@@ -107,6 +107,10 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
     from edtest.metrics.core import compute_metrics
 
     run = PlanRun(plan, system, bench)
+    if plan.kind == "characterisation":
+        from edtest.session_characterisation import execute_characterisation
+
+        return execute_characterisation(run, report_root=report_root, pdf=pdf)
     setup = plan.to_setup(system)
     try:
         run.record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
@@ -206,6 +210,10 @@ def write_comparison_report(runs: list[PlanRun], report_root: Path, pdf: bool = 
 
 def summary_lines(run: PlanRun) -> list[str]:
     """The summary of one run (format documented in :mod:`edtest.pytest_plugin`)."""
+    if run.plan.kind == "characterisation":
+        from edtest.session_characterisation import characterisation_summary
+
+        return characterisation_summary(run)
     plan, rec, m = run.plan, run.record, run.metrics
     label = plan.name + (f" [{run.system}]" if run.system else "")
     head = f"{label}: {plan.path} (sha256 {plan.sha256[:12]}) on bench {run.bench_spec}"

@@ -31,6 +31,14 @@ def validate_command(path: str | Path, *, out: TextIO | None = None, err: TextIO
         for line in str(error).splitlines():
             print(line, file=err)
         return 4
+    if plan.kind == "characterisation":
+        from edtest.plan.characterisation import describe
+
+        print(f"{path}: valid characterisation plan {plan.name!r} (sha256 {plan.sha256[:12]})",
+              file=out)
+        print("\n".join([f"  {plan.title}", *describe(plan), f"  {len(plan.checks)} check(s):"]
+                        + [f"    {c.name:28s} {c.type}" for c in plan.checks]), file=out)
+        return 0
     setup = plan.to_setup()
     cycle = plan.cycle.name or plan.cycle.path
     stop = [f"SOC <= {plan.termination.soc_threshold_pct:g} %"]

@@ -225,6 +225,20 @@ def _prepare(path: Path) -> tuple[dict[str, Any], PlanSource, list[PlanError]]:
     return data, source, errors
 
 
+def _plan_kind(data: dict[str, Any], marks: Marks, plan: Path) -> tuple[Any, Callable[..., Any]]:
+    """The plan model and cross-check for ``kind:`` (``cycle`` when absent)."""
+    from edtest.plan.characterisation import CharacterisationPlan, characterisation_cross_check
+
+    kinds: dict[str, tuple[Any, Callable[..., Any]]] = {
+        "cycle": (Plan, cross_check),
+        "characterisation": (CharacterisationPlan, characterisation_cross_check)}
+    kind = data.get("kind", "cycle")
+    if kind not in kinds:
+        raise _error(f"unknown plan kind {kind!r}" + suggest(str(kind), kinds), marks, ("kind",),
+                     plan)
+    return kinds[kind]
+
+
 def load_plan(path: str | Path) -> Plan:
     """Load, validate and cross-check a test plan.
 
@@ -245,14 +259,15 @@ def load_plan(path: str | Path) -> Plan:
     """
     path = Path(path)
     data, source, errors = _prepare(path)
-    plan: Plan | None = None
+    model, checker = _plan_kind(data, source.marks, path)
+    plan: Any = None
     try:
-        plan = Plan.model_validate(data)
+        plan = model.model_validate(data)
     except ValidationError as exc:
-        errors.extend(from_validation_error(exc, Plan, data, source.marks, path))
+        errors.extend(from_validation_error(exc, model, data, source.marks, path))
     if plan is not None:
         plan._source = source
-        errors.extend(cross_check(plan, source.marks, path))
+        errors.extend(checker(plan, source.marks, path))
     raise_all(errors)
     assert plan is not None
     return plan

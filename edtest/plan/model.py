@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field, PrivateAttr, SerializeAsAny
 
@@ -58,30 +58,8 @@ class VehicleFileModel(Section):
     battery: BatteryModel | None = None
 
 
-class Plan(Section):
-    """A validated test plan. Load it with :func:`edtest.plan.load_plan`."""
-
-    title: str = Field(description="what is tested, as the report's heading says it")
-    lab: str = ""
-    operator: str = ""
-    notes: str = ""
-    vehicle: VehicleModel = Field(description="inline, or a vehicle file path relative to the "
-                                              "plan (its sections are the base of this plan's)")
-    conversion: ConversionModel
-    eds: EdsModel
-    battery: BatteryModel
-    cycle: CycleModel
-    control: ControlModel
-    plant: PlantModel
-    termination: TerminationModel
-    limits: LimitsModel
-    torque_step: TorqueStepModel | None = None
-    operating_points: list[OperatingPointModel] = Field(default_factory=list)
-    road_test: RoadTestModel | None = None
-    checks: list[SerializeAsAny[CheckParams]] = Field(default_factory=list)
-    systems: list[SystemModel] = Field(default_factory=list, description=(
-        "drive systems to compare: each is the plan's eds with the keys given here changed"))
-    report: ReportModel = Field(default_factory=ReportModel)
+class PlanBase(Section):
+    """What every kind of plan has: the file it came from, its text, hash and line marks."""
 
     _source: PlanSource | None = PrivateAttr(None)
 
@@ -121,6 +99,46 @@ class Plan(Section):
             return None
         where = self._source.marks.key(tuple(path))
         return where.line if where else None
+
+    def identity_meta(self) -> dict[str, Any]:
+        """The plan's identity for ``RunRecord.meta``: name, path, hash, free text, files."""
+        src = self._source
+        meta: dict[str, Any] = {
+            "plan_name": self.name, "plan_path": str(src.path) if src else "",
+            "plan_sha256": src.sha256 if src else "",
+            "title": getattr(self, "title", ""), "lab": getattr(self, "lab", ""),
+            "operator": getattr(self, "operator", ""), "notes": getattr(self, "notes", ""),
+        }
+        if src:
+            meta.update({f"{k}_file": str(v) for k, v in src.files.items()})
+        return meta
+
+
+class Plan(PlanBase):
+    """A validated test plan. Load it with :func:`edtest.plan.load_plan`."""
+
+    kind: Literal["cycle"] = Field("cycle", description="cycle (this schema) or characterisation")
+    title: str = Field(description="what is tested, as the report's heading says it")
+    lab: str = ""
+    operator: str = ""
+    notes: str = ""
+    vehicle: VehicleModel = Field(description="inline, or a vehicle file path relative to the "
+                                              "plan (its sections are the base of this plan's)")
+    conversion: ConversionModel
+    eds: EdsModel
+    battery: BatteryModel
+    cycle: CycleModel
+    control: ControlModel
+    plant: PlantModel
+    termination: TerminationModel
+    limits: LimitsModel
+    torque_step: TorqueStepModel | None = None
+    operating_points: list[OperatingPointModel] = Field(default_factory=list)
+    road_test: RoadTestModel | None = None
+    checks: list[SerializeAsAny[CheckParams]] = Field(default_factory=list)
+    systems: list[SystemModel] = Field(default_factory=list, description=(
+        "drive systems to compare: each is the plan's eds with the keys given here changed"))
+    report: ReportModel = Field(default_factory=ReportModel)
 
     # --- what the run and the checks need -----------------------------------------------------
     @property
@@ -162,17 +180,12 @@ class Plan(Section):
 
     def meta(self, system: str | None = None) -> dict[str, Any]:
         """Identity for :attr:`RunRecord.meta <edtest.run.record.RunRecord.meta>` and the report."""
-        src = self._source
-        meta: dict[str, Any] = {
-            "plan_name": self.name if system is None else f"{self.name}-{system}",
-            "plan_path": str(src.path) if src else "",
-            "plan_sha256": src.sha256 if src else "",
-            "title": self.title, "lab": self.lab, "operator": self.operator, "notes": self.notes,
+        meta = self.identity_meta()
+        meta.update({
             "vehicle_name": self.vehicle.name, "eds_name": self.eds_for(system).name,
             "regen_rule": self.conversion.regen_rule, "controller": self.control.mode,
-        }
+        })
         if system is not None:
+            meta["plan_name"] = f"{self.name}-{system}"
             meta["system"] = system
-        if src:
-            meta.update({f"{k}_file": str(v) for k, v in src.files.items()})
         return meta

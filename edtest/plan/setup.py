@@ -31,6 +31,8 @@ from edtest.plan.sections import (
     ControlModel,
     ConversionModel,
     EdsModel,
+    LimitsModel,
+    PlantModel,
     VehicleModel,
 )
 
@@ -122,9 +124,33 @@ def battery_params(battery: BatteryModel) -> BatteryParams:
     )
 
 
+def dyno_params(plant: PlantModel) -> DynoParams:
+    """The simulated plant's dynamometer system."""
+    d = plant.dyno
+    return DynoParams(gearbox_ratio=d.gearbox_ratio, gearbox_efficiency=d.gearbox_efficiency,
+                      inertia_kgm2=d.inertia_kgm2, speed_bandwidth_hz=d.speed_bandwidth_hz,
+                      max_torque_nm=d.max_torque_nm, max_speed_rpm=d.max_speed_rpm)
+
+
+def delay_params(plant: PlantModel) -> BenchDelays:
+    """The simulated plant's own (true) delays."""
+    return BenchDelays(command_delay_s=plant.command_delay_s,
+                       measurement_delay_s=plant.measurement_delay_s, jitter_s=plant.jitter_s,
+                       seed=plant.seed)
+
+
+def limit_params(lim: LimitsModel) -> Limits:
+    """The limit monitor's limits."""
+    return Limits(max_speed_rpm=lim.max_speed_rpm, max_torque_nm=lim.max_torque_nm,
+                  max_current_a=lim.max_current_a, min_voltage_v=lim.min_voltage_v,
+                  max_winding_temp_c=lim.max_winding_temp_c,
+                  max_inverter_temp_c=lim.max_inverter_temp_c,
+                  feedback_timeout_s=lim.feedback_timeout_s)
+
+
 def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup:
     """The whole :class:`~edtest.params.TestSetup` of a plan, for one drive system."""
-    c, p, d = control, plan.plant, plan.plant.dyno
+    c, p = control, plan.plant
     t, lim, step = plan.termination, plan.limits, plan.torque_step
     return TestSetup(
         cycle=plan.cycle.path if plan.cycle.path is not None else str(plan.cycle.name),
@@ -133,21 +159,12 @@ def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup
         conversion=conversion_params(plan.conversion),
         eds=eds_params(eds),
         battery=battery_params(plan.battery),
-        dyno=DynoParams(gearbox_ratio=d.gearbox_ratio, gearbox_efficiency=d.gearbox_efficiency,
-                        inertia_kgm2=d.inertia_kgm2, speed_bandwidth_hz=d.speed_bandwidth_hz,
-                        max_torque_nm=d.max_torque_nm, max_speed_rpm=d.max_speed_rpm),
-        delays=BenchDelays(command_delay_s=p.command_delay_s,
-                           measurement_delay_s=p.measurement_delay_s, jitter_s=p.jitter_s,
-                           seed=p.seed),
+        dyno=dyno_params(p), delays=delay_params(p),
         control=ControlParams(mode=c.mode, dt_s=c.step_s, speed_latency_s=c.speed_latency_s,
                               torque_latency_s=c.torque_latency_s,
                               speed_feedback_gain=c.speed_feedback_gain,
                               torque_feedback_gain=c.torque_feedback_gain),
-        limits=Limits(max_speed_rpm=lim.max_speed_rpm, max_torque_nm=lim.max_torque_nm,
-                      max_current_a=lim.max_current_a, min_voltage_v=lim.min_voltage_v,
-                      max_winding_temp_c=lim.max_winding_temp_c,
-                      max_inverter_temp_c=lim.max_inverter_temp_c,
-                      feedback_timeout_s=lim.feedback_timeout_s),
+        limits=limit_params(lim),
         termination=Termination(soc_threshold=t.soc_threshold_pct / PCT_PER_UNIT,
                                 max_cycles=t.max_cycles, max_time_s=t.max_time_s),
         torque_step=None if step is None else TorqueStep(

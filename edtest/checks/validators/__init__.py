@@ -15,9 +15,21 @@ torque_fluctuation             torque ripple where the command is steady
 temperature                    peak winding or inverter temperature
 battery_current                peak DC discharge and charge current
 dc_voltage                     DC-link voltage window
+min_high_efficiency_zone_pct   characterisation: high-efficiency share of the envelope
+min_peak_efficiency_pct        characterisation: peak system efficiency
+min_torque_at_speed            characterisation: peak torque at a speed
+min_power_at_speed             characterisation: peak power at a speed
+min_continuous_power_kw        characterisation: 30-minute continuous power
 =============================  ==============================================================
 """
 
-from edtest.checks.validators import dynamics, efficiency, energy, limits, tracking
+from edtest.checks.validators import (
+    characterisation,
+    dynamics,
+    efficiency,
+    energy,
+    limits,
+    tracking,
+)
 
-__all__ = ["dynamics", "efficiency", "energy", "limits", "tracking"]
+__all__ = ["characterisation", "dynamics", "efficiency", "energy", "limits", "tracking"]
