@@ -3,8 +3,8 @@
 A steady-state test commands set-points, not a trace: the dyno's speed and the EDS's torque
 (controller ``none``: the command is the schedule's value at each step) while the battery
 simulator holds its voltage. :class:`SetpointDriver` turns "ramp to (N, T)" and "hold for s
-seconds" into demand blocks and runs them with :meth:`Bench.run_block` (the compiled kernel on
-the simulated bench, the real-time loop over CAN elsewhere), streaming every row into one
+seconds" into demand blocks and runs them with :func:`edtest.run.block.run_block` (the compiled kernel
+on the simulated bench, the real-time loop over CAN elsewhere), streaming every row into one
 recording. A limit, a fault or Ctrl-C raises :class:`BenchStopped` with the stop reason; the rows
 recorded so far are kept.
 """
@@ -22,8 +22,9 @@ from edtest.control.preview import D_CYCLE_TIME_S, D_SPEED_RPM, D_TORQUE_NM, N_D
 from edtest.control.system import CS_STOP_LIMIT, CS_STOP_VALUE, ControlSystem, make_control
 from edtest.errors import BenchError
 from edtest.params import TestSetup
+from edtest.run.block import run_block
 from edtest.run.loop import Recording
-from edtest.run.record import STOP_TEXT, StopCode, StopReason
+from edtest.record import STOP_TEXT, StopCode, StopReason
 from edtest.signals import CHANNEL_INDEX, N_CHANNELS
 
 #: Extra rows past a block (the controller ``none`` reads none, the block API wants them).
@@ -93,7 +94,7 @@ class SetpointDriver:
         before = self.control.step
         message = ""
         try:
-            steps, code = self.bench.run_block(block, n, self.control, out)
+            steps, code = run_block(self.bench, block, n, self.control, out)
         except KeyboardInterrupt:
             steps, code = self.control.step - before, int(StopCode.INTERRUPTED)
         except BenchError as error:

@@ -14,7 +14,7 @@ import numpy as np
 from edtest.characterise.grid import GridPoint, SkippedPoint
 from edtest.characterise.measure import Drift, Measurement
 from edtest.params import TestSetup
-from edtest.run.record import StopReason
+from edtest.record import StopReason
 
 
 @dataclass(frozen=True)

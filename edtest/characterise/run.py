@@ -24,7 +24,7 @@ from edtest.characterise.grid import build_grid
 from edtest.characterise.record import CharRecord
 from edtest.characterise.sweep import Sequencer
 from edtest.constants import PCT_PER_UNIT
-from edtest.run.record import StopCode, StopReason
+from edtest.record import StopCode, StopReason
 
 #: ``progress(text)`` between points.
 Progress = Callable[[str], None]

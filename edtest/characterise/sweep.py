@@ -34,7 +34,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from edtest.bench.base import MEAS_WINDING_TEMP_C
+from edtest.vectors import MEAS_WINDING_TEMP_C
 from edtest.characterise.driver import BenchStopped, SetpointDriver
 from edtest.characterise.grid import GridPoint, envelope_nm
 from edtest.characterise.measure import (

@@ -179,7 +179,7 @@ class Plan(PlanBase):
         return Reference(points, rows, source, self.cycle.vehicle_class)
 
     def meta(self, system: str | None = None) -> dict[str, Any]:
-        """Identity for :attr:`RunRecord.meta <edtest.run.record.RunRecord.meta>` and the report."""
+        """Identity for :attr:`RunRecord.meta <edtest.record.RunRecord.meta>` and the report."""
         meta = self.identity_meta()
         meta.update({
             "vehicle_name": self.vehicle.name, "eds_name": self.eds_for(system).name,
