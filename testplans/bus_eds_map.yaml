@@ -18,7 +18,8 @@ notes: "Steady-state map at the pack's nominal voltage, external characteristic,
 vehicle: vehicles/ccbc_bus.yaml
 
 control:
-  step_s: 0.010                # 10 ms set-point loop, as in the cycle plans
+  step_s: 0.050                # 50 ms set-point loop: the set-points change slowly (ramps of
+                               # seconds); each device closes its own loop faster
 
 plant:                         # the simulated bench (--bench sim / virtual): as ccbc_bus.yaml
   command_delay_s: 0.020

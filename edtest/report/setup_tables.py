@@ -89,6 +89,15 @@ def regen_table(setup: TestSetup) -> list[Row]:
     return rows
 
 
+def map_note(eds: Any) -> str:
+    """Where the EDS's map comes from: the characterisation run that measured it, if one did."""
+    from edtest.characterise.mapfile import provenance_text
+    from edtest.plant.eds import resolve_map_path
+
+    return provenance_text(resolve_map_path(eds.efficiency_map_file)) or \
+        "relative to the edtest package"
+
+
 def eds_table(setup: TestSetup) -> list[Row]:
     """The EDS under test: envelope, mass, response, efficiency map, loss and thermal model."""
     e = setup.eds
@@ -103,8 +112,7 @@ def eds_table(setup: TestSetup) -> list[Row]:
         _row("Torque density (peak torque / mass)", "", e.max_torque_nm / e.mass_kg, "N*m/kg"),
         _row("Rotor inertia", "J", e.rotor_inertia_kgm2, "kg*m2"),
         _row("Torque step response time (model)", "t<sub>90</sub>", _ms(e.torque_t90_s), "ms"),
-        _row("Efficiency map file", "η(N, T)", e.efficiency_map_file, "",
-             "relative to the edtest package"),
+        _row("Efficiency map file", "η(N, T)", e.efficiency_map_file, "", map_note(e)),
         _row("Torque constant", "k<sub>T</sub>", e.torque_constant_nm_per_a, "N*m/A"),
         _row("Winding resistance per phase", "R", e.winding_resistance_ohm, "Ω"),
         _row("Winding heat capacity", "", e.winding_heat_capacity_j_per_k, "J/K"),
