@@ -1,0 +1,48 @@
+"""The shipped characterisation plan through the plugin on the simulated bench (the done-when
+command), with its run folder: the measured map CSV, the curves, summary.json's metrics."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+import edtest.bench.sim  # noqa: F401  (import once: pytester's in-process runs drop modules
+import edtest.characterise.run  # noqa: F401   first imported inside them)
+import edtest.plan  # noqa: F401
+import edtest.report.characterisation  # noqa: F401
+
+PLAN = Path(__file__).resolve().parents[2] / "testplans" / "bus_eds_map.yaml"
+
+
+def test_bus_eds_map_passes_on_sim_and_writes_its_run_folder(pytester: pytest.Pytester) -> None:
+    result = pytester.runpytest_inprocess("-p", "no:hypothesispytest", "--testplan", str(PLAN),
+                                          "--bench", "sim", "--report-dir", "out", "--no-pdf")
+    assert result.ret == 0, result.stdout.str()
+    result.assert_outcomes(passed=5)
+    result.stdout.fnmatch_lines([
+        "bus_eds_map: * on bench sim",
+        "  stop: characterisation completed at t = * s; bench time * s, wall * s",
+        "  points: 189 measured, 0 not settled, 7 skipped",
+        "  high-efficiency zone * % (motoring * %, generating * %), peak efficiency * % at * rpm *",
+        "  continuous power * kW; measured vs declared map: mean 0.000, largest 0.000 efficiency "
+        "points",
+        "  checks: 5 passed, 0 failed",
+    ])
+    (folder,) = (pytester.path / "out").glob("bus_eds_map-*")
+    for name in ("efficiency_map.csv", "efficiency_map_614V.csv", "points.csv", "skipped.csv",
+                 "external.csv", "continuous.csv", "signals.parquet", "plan.yaml", "report.html",
+                 "figures/char_map.svg", "figures/char_curves.svg",
+                 "figures/char_continuous.svg"):
+        assert (folder / name).is_file(), name
+    summary = json.loads((folder / "summary.json").read_text())
+    metrics = {k: v["value"] for k, v in summary["metrics"].items()}
+    assert 0.0 < metrics["high_efficiency_zone_pct"] <= 100.0
+    assert 90.0 < metrics["peak_efficiency_pct"] < 100.0
+    assert 120.0 <= metrics["continuous_power_kw"] <= 250.0
+    assert summary["verdict"] == "PASS"
+    assert summary["identity"]["plan_sha256"] == edtest.plan.load_plan(PLAN).sha256
+    head = (folder / "efficiency_map.csv").read_text().splitlines()[:6]
+    assert any(line.startswith("# edtest-characterisation: plan=bus_eds_map plan_sha256=")
+               for line in head)
