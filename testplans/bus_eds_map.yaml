@@ -5,7 +5,7 @@
 #   pytest --testplan testplans/bus_eds_map.yaml --bench sim       (or --bench virtual)
 #
 # The run folder holds efficiency_map.csv in the format eds.efficiency_map_file reads: a cycle
-# plan can name it (testplans/ccbc_bus_measured_map.yaml shows how) and its report cites this
+# plan can name it (README, "Characterising the drive system") and its report cites this
 # run's plan hash and date as the map's provenance.
 
 kind: characterisation

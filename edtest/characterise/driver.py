@@ -22,9 +22,9 @@ from edtest.control.preview import D_CYCLE_TIME_S, D_SPEED_RPM, D_TORQUE_NM, N_D
 from edtest.control.system import CS_STOP_LIMIT, CS_STOP_VALUE, ControlSystem, make_control
 from edtest.errors import BenchError
 from edtest.params import TestSetup
+from edtest.record import STOP_TEXT, StopCode, StopReason
 from edtest.run.block import run_block
 from edtest.run.loop import Recording
-from edtest.record import STOP_TEXT, StopCode, StopReason
 from edtest.signals import CHANNEL_INDEX, N_CHANNELS
 
 #: Extra rows past a block (the controller ``none`` reads none, the block API wants them).
@@ -80,7 +80,7 @@ class SetpointDriver:
     # --- schedules ------------------------------------------------------------------------------
     def run(self, speed_rpm: np.ndarray, torque_nm: np.ndarray) -> np.ndarray:
         """Run one set-point per control step; returns the rows recorded (a view)."""
-        n = int(len(speed_rpm))
+        n = len(speed_rpm)
         if n == 0:
             return self.recording.data()[self.recording.n:]
         block = np.zeros((n + _PAD_ROWS, N_DEMAND), dtype=np.float64)
@@ -141,4 +141,4 @@ def new_recording(expected_s: float, dt_s: float) -> Recording:
     return Recording(max(1024, int(expected_s / dt_s * 1.1)))
 
 
-__all__ = ["BenchStopped", "N_CHANNELS", "SetpointDriver", "new_recording", "rows_since"]
+__all__ = ["N_CHANNELS", "BenchStopped", "SetpointDriver", "new_recording", "rows_since"]

@@ -55,7 +55,7 @@ class SettleLimits:
     timeout_s: float
 
     @classmethod
-    def from_model(cls, m: Any) -> "SettleLimits":
+    def from_model(cls, m: Any) -> SettleLimits:
         return cls(m.window_s, m.max_speed_change_rpm, m.max_torque_change_nm,
                    m.max_dc_power_change_kw * W_PER_KW, m.max_winding_temp_change_k, m.timeout_s)
 
@@ -98,7 +98,7 @@ class Instruments:
     k: float
 
     @classmethod
-    def from_model(cls, m: Any) -> "Instruments":
+    def from_model(cls, m: Any) -> Instruments:
         return cls(m.torque_pct_of_reading / PCT_PER_UNIT,
                    m.torque_pct_of_full_scale / PCT_PER_UNIT * m.torque_full_scale_nm,
                    m.speed_rpm, m.voltage_pct_of_reading / PCT_PER_UNIT,
@@ -177,4 +177,4 @@ def measure_window(rows: np.ndarray, inst: Instruments) -> Measurement:
         rel2 += ((bound / SQRT3) ** 2 + _sem(series) ** 2) / (mean * mean)
     u_eta = inst.k * abs(eta) * math.sqrt(rel2) if math.isfinite(eta) else math.nan
     return Measurement(n_m, t_m, u_m, i_m, p_dc, p_mech, eta, u_eta,
-                       float(np.mean(rows[:, _TW])), float(np.mean(rows[:, _TI])), int(len(rows)))
+                       float(np.mean(rows[:, _TW])), float(np.mean(rows[:, _TI])), len(rows))

@@ -15,7 +15,8 @@ from __future__ import annotations
 import datetime as _dt
 import math
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import edtest
 from edtest.bench.base import Bench
@@ -39,7 +40,7 @@ def expected_bench_s(plan: Any, n_points: int) -> float:
 def run_characterisation(plan: Any, bench: Bench, *, meta: dict[str, Any] | None = None,
                          progress: Progress | None = None) -> CharRecord:
     """Run the plan's characterisation on ``bench`` and return its record."""
-    started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     wall0 = time.perf_counter()
     c = plan.characterisation
     setup = plan.to_setup()

@@ -14,7 +14,7 @@ import math
 from dataclasses import replace
 from typing import Any
 
-from edtest.params import BatteryParams, ControlParams, TestSetup, Termination
+from edtest.params import BatteryParams, ControlParams, Termination, TestSetup
 from edtest.plan.setup import delay_params, dyno_params, eds_params, limit_params
 
 #: Battery model capacity of the constant-voltage source, Wh (1 TWh: no SOC drift).

@@ -29,12 +29,12 @@ Continuous power (ECE R85 style), at ``speed_rpm``
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
-from edtest.vectors import MEAS_WINDING_TEMP_C
 from edtest.characterise.driver import BenchStopped, SetpointDriver
 from edtest.characterise.grid import GridPoint, envelope_nm
 from edtest.characterise.measure import (
@@ -49,6 +49,7 @@ from edtest.constants import RPM_PER_RADPS, W_PER_KW
 from edtest.control.system import make_control
 from edtest.params import TestSetup
 from edtest.signals import CHANNEL_INDEX
+from edtest.vectors import MEAS_WINDING_TEMP_C
 
 _TW = CHANNEL_INDEX["winding_temp_c"]
 _TI = CHANNEL_INDEX["inverter_temp_c"]

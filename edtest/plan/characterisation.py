@@ -79,7 +79,7 @@ class TorqueGridModel(Section):
                           "-1 peak generating torque")
 
     @model_validator(mode="after")
-    def _one(self) -> "TorqueGridModel":
+    def _one(self) -> TorqueGridModel:
         if (self.torques_nm is None) == (self.fractions is None):
             raise ValueError("give exactly one of torques_nm or fractions")
         values = self.torques_nm if self.torques_nm is not None else self.fractions
@@ -117,7 +117,7 @@ class MapSweepModel(Section):
                           "the fractions times the peak torques)")
 
     @model_validator(mode="after")
-    def _speeds(self) -> "MapSweepModel":
+    def _speeds(self) -> MapSweepModel:
         _increasing(self.speeds_rpm, "speeds_rpm")
         if self.map_torques_nm is not None:
             _increasing(self.map_torques_nm, "map_torques_nm")
@@ -138,7 +138,7 @@ class CharThermalModel(Section):
     cool_down_timeout_s: Positive
 
     @model_validator(mode="after")
-    def _band(self) -> "CharThermalModel":
+    def _band(self) -> CharThermalModel:
         if self.resume_below_winding_c >= self.cool_down_above_winding_c:
             raise ValueError(f"resume_below_winding_c ({self.resume_below_winding_c:g}) must be "
                              f"below cool_down_above_winding_c ({self.cool_down_above_winding_c:g})")
@@ -159,7 +159,7 @@ class ExternalModel(Section):
     rest_s: NonNegative = Field(description="zero torque between points, s")
 
     @model_validator(mode="after")
-    def _window(self) -> "ExternalModel":
+    def _window(self) -> ExternalModel:
         _increasing(self.speeds_rpm, "speeds_rpm")
         if self.measure_s > self.hold_s:
             raise ValueError(f"measure_s ({self.measure_s:g}) must not exceed hold_s "
@@ -228,13 +228,13 @@ class CharacterisationPlan(PlanBase):
     def system_names(self) -> list[str]:
         return []
 
-    def to_setup(self, system: str | None = None):  # noqa: ANN201 - TestSetup, imported lazily
+    def to_setup(self, system: str | None = None):
         """The bench set-up: the EDS, the plant, the limits, the battery simulator's limits."""
         from edtest.characterise.setup import characterisation_setup
 
         return characterisation_setup(self)
 
-    def reference(self):  # noqa: ANN201
+    def reference(self):
         """No operating regions or road-test table: the checks read the characterisation."""
         from edtest.checks.registry import Reference
 

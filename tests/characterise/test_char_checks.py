@@ -6,25 +6,25 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from char_synth import run_plan, write_plan
+
 from edtest.checks.registry import check_types, run_checks
 
 
 @pytest.fixture(scope="module")
-def measured(tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201
+def measured(tmp_path_factory: pytest.TempPathFactory):
     # a 92 % threshold: part of the envelope is in the zone, part is not
     return run_plan(write_plan(tmp_path_factory.mktemp("checks"),
                                **{"characterisation.high_efficiency_threshold_pct": 92.0}))
 
 
-def judge(measured, **params):  # noqa: ANN001, ANN003, ANN201
+def judge(measured, **params):
     plan, rec, a = measured
     check = check_types()[params["type"]].params.model_validate({"name": "c", **params})
     return run_checks([check], rec, a.metrics)[0]
 
 
-def test_zone_check(measured) -> None:  # noqa: ANN001
+def test_zone_check(measured) -> None:
     zone = measured[2].nominal.zone.share_pct
     ok = judge(measured, type="min_high_efficiency_zone_pct", min_pct=zone["motoring"] - 0.5,
                quadrant="motoring")
@@ -37,7 +37,7 @@ def test_zone_check(measured) -> None:  # noqa: ANN001
     assert not none.passed and "no settled points at this voltage" in none.message
 
 
-def test_peak_efficiency_check(measured) -> None:  # noqa: ANN001
+def test_peak_efficiency_check(measured) -> None:
     peak = measured[2].nominal.peaks["motoring"]
     bad = judge(measured, type="min_peak_efficiency_pct", min_pct=peak.efficiency_pct + 0.1)
     assert not bad.passed and bad.measured == pytest.approx(peak.efficiency_pct)
@@ -47,7 +47,7 @@ def test_peak_efficiency_check(measured) -> None:  # noqa: ANN001
     assert not gen.passed and "peak generating system efficiency" in gen.message
 
 
-def test_torque_and_power_at_speed_checks(measured) -> None:  # noqa: ANN001
+def test_torque_and_power_at_speed_checks(measured) -> None:
     ok = judge(measured, type="min_torque_at_speed", speed_rpm=500, min_torque_nm=2450)
     assert ok.passed and ok.measured == pytest.approx(2500.0, abs=0.5)  # the EDS's own limit
     bad = judge(measured, type="min_torque_at_speed", speed_rpm=500, min_torque_nm=2600)
@@ -61,7 +61,7 @@ def test_torque_and_power_at_speed_checks(measured) -> None:  # noqa: ANN001
     assert g.passed and g.measured == pytest.approx(200.0, abs=0.2)
 
 
-def test_continuous_power_check(measured, tmp_path: Path) -> None:  # noqa: ANN001
+def test_continuous_power_check(measured, tmp_path: Path) -> None:
     held = measured[2].continuous_w / 1000.0
     bad = judge(measured, type="min_continuous_power_kw", min_kw=held + 1.0)
     assert not bad.passed and bad.measured == pytest.approx(held)

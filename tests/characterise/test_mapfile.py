@@ -8,22 +8,22 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from char_synth import ROOT, run_plan, write_plan
+
 from edtest.characterise.mapfile import read_provenance, write_map_csv
 from edtest.characterise.zone import field_at
 from edtest.plant.eds import load_efficiency_map, map_efficiency
 
 
 @pytest.fixture(scope="module")
-def measured(tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201
+def measured(tmp_path_factory: pytest.TempPathFactory):
     tmp = tmp_path_factory.mktemp("char")
     plan, rec, a = run_plan(write_plan(tmp, **{"characterisation.continuous": None,
                                                "characterisation.external": None}))
     return tmp, plan, rec, a
 
 
-def test_the_csv_is_read_by_the_map_loader_and_holds_the_measured_field(measured) -> None:  # noqa: ANN001
+def test_the_csv_is_read_by_the_map_loader_and_holds_the_measured_field(measured) -> None:
     tmp, plan, rec, a = measured
     v = a.nominal
     torques = [-2000.0, -1000.0, -100.0, 100.0, 1000.0, 2500.0]
@@ -47,7 +47,7 @@ def test_the_csv_is_read_by_the_map_loader_and_holds_the_measured_field(measured
                                      "dc_voltage_v": "614"}
 
 
-def test_at_a_measured_grid_point_the_map_gives_the_measured_efficiency(measured) -> None:  # noqa: ANN001
+def test_at_a_measured_grid_point_the_map_gives_the_measured_efficiency(measured) -> None:
     tmp, plan, rec, a = measured
     v = a.nominal
     pts = [p for p in v.points if p.point.speed_rpm == 1500.0]
@@ -61,10 +61,10 @@ def test_at_a_measured_grid_point_the_map_gives_the_measured_efficiency(measured
 
 
 def test_a_cycle_plan_runs_on_the_measured_map_and_its_report_cites_the_run(
-        measured, tmp_path: Path) -> None:  # noqa: ANN001
+        measured, tmp_path: Path) -> None:
+    from edtest.plan import load_plan
     from edtest.report.characterisation import write_characterisation_folder
     from edtest.session import BenchOptions, execute_plan
-    from edtest.plan import load_plan
 
     _, plan, rec, a = measured
     folder = write_characterisation_folder(rec, a, [], plan_path=plan.path, plan_text=plan.text,

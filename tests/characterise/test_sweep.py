@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from char_synth import run_plan, write_plan
 
 from edtest.characterise.measure import SettleLimits, window_drift
 from edtest.signals import CHANNEL_INDEX, N_CHANNELS
-from char_synth import run_plan, write_plan
 
 
 def test_every_point_settles_and_matches_the_simulated_eds(tmp_path: Path) -> None:

@@ -27,7 +27,7 @@ def envelope_area(a: float, b: float, t_peak: float, k: float) -> float:
     return t_peak * (nb - a) + k * math.log(b / nb)
 
 
-def lines_from(eta_of, fractions=(0.1, 0.3, 0.6, 1.0)):  # noqa: ANN001, ANN201
+def lines_from(eta_of, fractions=(0.1, 0.3, 0.6, 1.0)):
     rows = []
     for n in SPEEDS:
         t_max, t_min = envelope_nm(n, EDS)

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
+from test_plan_loader import error_of, line_of, plan_dir, write  # noqa: F401 (plan_dir: fixture)
 
-from edtest.errors import PlanError
 from edtest.plan import load_plan
 from edtest.plan.cli import validate_command
 
@@ -15,28 +14,6 @@ REPO = Path(__file__).resolve().parents[2]
 PLANS = REPO / "testplans"
 MAP = (PLANS / "bus_eds_map.yaml").read_text(encoding="utf-8")
 QUICK = (PLANS / "ccbc_bus_quick.yaml").read_text(encoding="utf-8")
-
-
-def line_of(text: str, needle: str) -> int:
-    return next(i for i, line in enumerate(text.splitlines(), 1) if needle in line)
-
-
-@pytest.fixture
-def plan_dir(tmp_path: Path) -> Path:
-    shutil.copytree(PLANS / "vehicles", tmp_path / "vehicles")
-    return tmp_path
-
-
-def error_of(path: Path) -> str:
-    with pytest.raises(PlanError) as err:
-        load_plan(path)
-    return str(err.value)
-
-
-def write(folder: Path, text: str) -> Path:
-    path = folder / "plan.yaml"
-    path.write_text(text, encoding="utf-8")
-    return path
 
 
 def test_the_shipped_plan_loads_with_the_vehicle_files_eds_and_a_constant_voltage_source() -> None:

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-import edtest.bench.sim  # noqa: F401  (import once: pytester's in-process runs drop modules
-import edtest.characterise.run  # noqa: F401   first imported inside them)
-import edtest.plan  # noqa: F401
-import edtest.report.characterisation  # noqa: F401
+import edtest.bench.sim
+import edtest.characterise.run
+import edtest.plan
+import edtest.report.characterisation
 
 PLAN = Path(__file__).resolve().parents[2] / "testplans" / "bus_eds_map.yaml"
 

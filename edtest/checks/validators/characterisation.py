@@ -28,13 +28,13 @@ _NEEDS = ("characterisation",)
 Quadrant = Literal["total", "motoring", "generating"]
 
 
-def _analysis(ctx: CheckContext):  # noqa: ANN202 - Analysis, imported lazily (checks sit low)
+def _analysis(ctx: CheckContext):
     from edtest.characterise.analysis import cached_analysis
 
     return cached_analysis(ctx)
 
 
-def _voltage(ctx: CheckContext, voltage_v: float | None):  # noqa: ANN202
+def _voltage(ctx: CheckContext, voltage_v: float | None):
     a = _analysis(ctx)
     if voltage_v is None:
         return a.nominal
@@ -89,12 +89,17 @@ class TorqueAtSpeedParams(CheckParams):
 @register("min_torque_at_speed", TorqueAtSpeedParams, requires=_NEEDS)
 def min_torque_at_speed(p: TorqueAtSpeedParams, ctx: CheckContext) -> CheckResult:
     """Measured peak torque at a speed (linear between the external sweep's speeds)."""
+    return _at_speed(p, ctx, "torque_nm", p.min_torque_nm, "N*m", "torque")
+
+
+def _at_speed(p: TorqueAtSpeedParams | PowerAtSpeedParams, ctx: CheckContext, what: str,
+              limit: float, unit: str, label: str) -> CheckResult:
     from edtest.characterise.analysis import at_speed
 
-    value = at_speed(ctx.record, p.speed_rpm, "torque_nm", p.quadrant)
+    value = at_speed(ctx.record, p.speed_rpm, what, p.quadrant)
     note = "" if math.isfinite(value) else "speed outside the measured external characteristic"
-    return result(p, value >= p.min_torque_nm, value, f">= {fmt(p.min_torque_nm)}", "N*m",
-                  f"peak {p.quadrant} torque at {fmt(p.speed_rpm)} rpm", note=note)
+    return result(p, value >= limit, value, f">= {fmt(limit)}", unit,
+                  f"peak {p.quadrant} {label} at {fmt(p.speed_rpm)} rpm", note=note)
 
 
 class PowerAtSpeedParams(CheckParams):
@@ -107,12 +112,7 @@ class PowerAtSpeedParams(CheckParams):
 @register("min_power_at_speed", PowerAtSpeedParams, requires=_NEEDS)
 def min_power_at_speed(p: PowerAtSpeedParams, ctx: CheckContext) -> CheckResult:
     """Measured peak mechanical power at a speed (linear between the external sweep's speeds)."""
-    from edtest.characterise.analysis import at_speed
-
-    value = at_speed(ctx.record, p.speed_rpm, "power_kw", p.quadrant)
-    note = "" if math.isfinite(value) else "speed outside the measured external characteristic"
-    return result(p, value >= p.min_power_kw, value, f">= {fmt(p.min_power_kw)}", "kW",
-                  f"peak {p.quadrant} power at {fmt(p.speed_rpm)} rpm", note=note)
+    return _at_speed(p, ctx, "power_kw", p.min_power_kw, "kW", "power")
 
 
 class ContinuousParams(CheckParams):
