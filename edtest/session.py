@@ -110,7 +110,8 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
     if plan.kind == "characterisation":
         from edtest.session_characterisation import execute_characterisation
 
-        return execute_characterisation(run, report_root=report_root, pdf=pdf)
+        return execute_characterisation(run, report_root=report_root, pdf=pdf,
+                                        progress=progress)
     setup = plan.to_setup(system)
     try:
         run.record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,

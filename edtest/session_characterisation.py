@@ -8,15 +8,38 @@ the same run-folder conventions, the same one-paragraph summary format.
 from __future__ import annotations
 
 import math
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from edtest.checks.registry import run_checks
 from edtest.errors import BenchConnectionError
+from edtest.session import hms
 
 
-def execute_characterisation(run: Any, *, report_root: Path | None, pdf: bool) -> Any:
-    """Run ``run.plan`` (a characterisation) on ``run.bench``; fill and return ``run``."""
+def _progress(label: str, line: Any) -> Callable[[str], None] | None:
+    """Lines ``edtest <plan>: map point 12 of 189  bench 0:10:00  elapsed 0:00:02`` through the
+    session's progress line writer, at most every 5 s (a real-bench characterisation takes hours)."""
+    write = getattr(line, "write", None)
+    if write is None:
+        return None
+    t0, last = time.monotonic(), [-math.inf]
+
+    def show(text: str) -> None:
+        now = time.monotonic()
+        if now - last[0] >= 5.0:
+            last[0] = now
+            write(f"edtest {label}: {text}  elapsed {hms(now - t0)}", True)
+    return show
+
+
+def execute_characterisation(run: Any, *, report_root: Path | None, pdf: bool,
+                             progress: Any = None) -> Any:
+    """Run ``run.plan`` (a characterisation) on ``run.bench``; fill and return ``run``.
+
+    ``progress``: the session's :class:`~edtest.session.ProgressLine` (its writer is used).
+    """
     from edtest.bench.factory import open_bench
     from edtest.characterise.analysis import analyse
     from edtest.characterise.run import run_characterisation
@@ -27,7 +50,8 @@ def execute_characterisation(run: Any, *, report_root: Path | None, pdf: bool) -
         with open_bench(opts.spec, setup, log_dir=None if report_root is None
                         else report_root / "can-logs", profile=opts.profile,
                         realtime=opts.realtime) as bench:
-            run.record = run_characterisation(plan, bench, meta=plan.meta())
+            run.record = run_characterisation(plan, bench, meta=plan.meta(),
+                                              progress=_progress(plan.name, progress))
     except BenchConnectionError:
         raise
     except Exception as error:  # noqa: BLE001 - kept, so that the plan's checks fail

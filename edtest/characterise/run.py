@@ -59,11 +59,13 @@ def run_characterisation(plan: Any, bench: Bench, *, meta: dict[str, Any] | None
         for k, point in enumerate(points):
             record.points.append(seq.measure_point(point))
             if progress is not None:
-                progress(f"map point {k + 1} of {len(points)}")
+                progress(f"map point {k + 1} of {len(points)}  bench time {driver.time_s:.0f} s")
         phase = "external characteristic"
-        record.external = seq.external()
+        record.external = seq.external(
+            None if progress is None else lambda what, k, n: progress(f"{what} {k} of {n}"))
         phase = "continuous power"
-        record.continuous = seq.continuous()  # kept as 1 s means, not at full rate
+        record.continuous = seq.continuous(  # kept as 1 s means, not at full rate
+            None if progress is None else lambda what, k, n: progress(f"{what}: attempt {k}"))
         t = driver.time_s
         record.stop = StopReason(StopCode.MAX_TIME, f"characterisation completed at t = {t:.1f} s",
                                  t, 0)

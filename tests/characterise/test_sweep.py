@@ -99,3 +99,43 @@ def test_a_limit_stops_the_sequence_keeps_what_was_measured_and_says_why(tmp_pat
     assert rec.stop.message.startswith("map sweep: winding over-temperature limit")
     assert 0 < len(rec.points) < 14
     assert rec.n_steps > 0
+
+
+def test_one_map_per_voltage_the_battery_simulator_holds_each(tmp_path: Path) -> None:
+    plan, rec, a = run_plan(write_plan(
+        tmp_path, **{"characterisation.map.dc_voltages_v": [540.0, 672.0],
+                     "characterisation.map.speeds_rpm": [1000, 2000],
+                     "characterisation.external": None, "characterisation.continuous": None}))
+    assert [v.voltage_v for v in a.voltages] == [540.0, 672.0]
+    for p in rec.points:
+        assert p.measured.dc_voltage_v == pytest.approx(p.point.dc_voltage_v, abs=1e-6)
+    assert len(a.voltages[0].points) == len(a.voltages[1].points) == 8
+    assert "high_efficiency_zone_pct_672V" in a.metrics
+
+
+def test_ctrl_c_stops_safely_and_keeps_the_points_measured(tmp_path: Path) -> None:
+    from edtest.bench.sim import SimBench
+    from edtest.characterise.run import run_characterisation
+    from edtest.plan import load_plan
+
+    class Interrupted(SimBench):
+        calls = 0
+        stopped = ""
+
+        def run_block(self, *args):  # noqa: ANN002, ANN201
+            Interrupted.calls += 1
+            if Interrupted.calls == 60:
+                raise KeyboardInterrupt
+            return super().run_block(*args)
+
+        def safe_stop(self, reason: str) -> None:
+            Interrupted.stopped = reason
+            super().safe_stop(reason)
+
+    plan = load_plan(write_plan(tmp_path))
+    with Interrupted(plan.to_setup()) as bench:
+        rec = run_characterisation(plan, bench, meta=plan.meta())
+    assert rec.stop.code.name == "INTERRUPTED" and rec.stop.aborted
+    assert rec.stop.message.startswith("map sweep: interrupted by the operator (Ctrl-C)")
+    assert Interrupted.stopped == rec.stop.message
+    assert 0 < len(rec.points) < 14 and rec.n_steps > 0
