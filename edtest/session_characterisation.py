@@ -46,12 +46,20 @@ def execute_characterisation(run: Any, *, report_root: Path | None, pdf: bool,
 
     plan, opts = run.plan, run.bench
     setup = plan.to_setup()
+    instruments, source = plan.characterisation.instruments, "plan"
+    if opts.profile is not None:
+        from edtest.bench.profile import load_profile
+        from edtest.characterise.run import bench_instruments
+
+        instruments, source = bench_instruments(plan, load_profile(opts.profile))
     try:
         with open_bench(opts.spec, setup, log_dir=None if report_root is None
                         else report_root / "can-logs", profile=opts.profile,
                         realtime=opts.realtime) as bench:
             run.record = run_characterisation(plan, bench, meta=plan.meta(),
-                                              progress=_progress(plan.name, progress))
+                                              progress=_progress(plan.name, progress),
+                                              instruments=instruments,
+                                              instruments_source=source)
     except BenchConnectionError:
         raise
     except Exception as error:  # noqa: BLE001 - kept, so that the plan's checks fail

@@ -15,6 +15,8 @@ The format (see ``default_profile.yaml`` beside this module and ``docs/can.md``)
     bitrate: 500000                  # passed to python-can (interfaces that set it)
     safe_stop: {dyno_ramp_rate_rpm_per_s: 1000, min_duration_s: 0.1, max_duration_s: 10,
                 max_hold_s: 1}
+    instruments: {torque_pct_of_full_scale: 0.05, ...}   # optional: the measuring chain's
+                                     # accuracy (keys of a characterisation's instruments)
     commands:                        # messages edtest sends, by DBC message name
       DynoCmd:
         cycle_time_s: 0.01           # optional; default the DBC's GenMsgCycleTime
@@ -35,7 +37,7 @@ from __future__ import annotations
 
 import difflib
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -153,6 +155,7 @@ class ProfileSpec(_Model):
     log_format: Literal["blf", "asc"] = "blf"
     bitrate: int | None = 500_000
     safe_stop: SafeStopSpec = Field(default_factory=SafeStopSpec)
+    instruments: dict[str, float] = Field(default_factory=dict)
     commands: dict[str, MessageSpec]
     feedback: dict[str, MessageSpec]
 
@@ -182,6 +185,9 @@ class BenchProfile:
     log_format: Literal["blf", "asc"]
     bitrate: int | None
     safe_stop: SafeStop
+    #: Accuracy bounds of the bench's measuring chain (a characterisation's ``instruments`` keys,
+    #: e.g. ``torque_pct_of_full_scale``); they replace the plan's values key by key.
+    instruments: dict[str, float] = field(default_factory=dict)
 
     def message_for(self, logical: str) -> MessageCodec:
         """The codec of the message carrying ``logical``."""
@@ -288,6 +294,7 @@ class _Binder:
             feedback_timeout_s=timeout, log_format=spec.log_format, bitrate=spec.bitrate,
             safe_stop=SafeStop(ss.dyno_ramp_rate_rpm_per_s, ss.min_duration_s, ss.max_duration_s,
                                ss.max_hold_s),
+            instruments=dict(spec.instruments),
         )
 
     def message(self, msg: Any, ms: MessageSpec, direction: str, at: tuple,

@@ -38,8 +38,14 @@ def expected_bench_s(plan: Any, n_points: int) -> float:
 
 
 def run_characterisation(plan: Any, bench: Bench, *, meta: dict[str, Any] | None = None,
-                         progress: Progress | None = None) -> CharRecord:
-    """Run the plan's characterisation on ``bench`` and return its record."""
+                         progress: Progress | None = None, instruments: Any = None,
+                         instruments_source: str = "plan") -> CharRecord:
+    """Run the plan's characterisation on ``bench`` and return its record.
+
+    ``instruments`` (an ``InstrumentsModel``) replaces the plan's instrument accuracies, e.g. with
+    the bench profile's (:func:`bench_instruments`); ``instruments_source`` says where they are
+    from, for the report.
+    """
     started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     wall0 = time.perf_counter()
     c = plan.characterisation
@@ -49,7 +55,8 @@ def run_characterisation(plan: Any, bench: Bench, *, meta: dict[str, Any] | None
                                  fractions=m.torque.fractions, eds=setup.eds, dyno=setup.dyno)
     recording = new_recording(expected_bench_s(plan, len(points)), setup.control.dt_s)
     driver = SetpointDriver(bench, setup, recording)
-    seq = Sequencer(driver, setup, c)
+    instruments = instruments or c.instruments
+    seq = Sequencer(driver, setup, c, instruments)
     record = CharRecord(setup=setup, stop=StopReason(StopCode.RUNNING, "running", 0.0, 0),
                         skipped=skipped, dt_s=setup.control.dt_s)
     phase = "preconditioning"
@@ -94,7 +101,7 @@ def run_characterisation(plan: Any, bench: Bench, *, meta: dict[str, Any] | None
         "threshold": c.high_efficiency_threshold_pct / PCT_PER_UNIT,
         "settle": m.settle.model_dump(), "measure_s": m.measure_s,
         "map_torques_nm": _map_torques(plan, setup),
-        "instruments": c.instruments.model_dump(),
+        "instruments": instruments.model_dump(), "instruments_source": instruments_source,
         "continuous": None if c.continuous is None else c.continuous.model_dump(),
         "external": None if c.external is None else c.external.model_dump(),
         "n_grid": len(points) + len(skipped),
@@ -111,3 +118,28 @@ def _map_torques(plan: Any, setup: Any) -> list[float]:
     eds = setup.eds
     return [f * eds.max_torque_nm if f > 0 else f * eds.max_regen_torque_nm
             for f in m.torque.fractions if not math.isclose(f, 0.0)]
+
+
+def bench_instruments(plan: Any, profile: Any) -> tuple[Any, str]:
+    """The instrument accuracies of a run: the plan's, with the bench profile's keys replacing
+    them; and where they are from.
+
+    Raises
+    ------
+    ProfileError
+        A key or value of the profile's ``instruments`` that the plan's section does not take.
+    """
+    from pydantic import ValidationError
+
+    from edtest.errors import ProfileError
+
+    base = plan.characterisation.instruments
+    if not getattr(profile, "instruments", None):
+        return base, "plan"
+    try:
+        merged = type(base).model_validate({**base.model_dump(), **profile.instruments})
+    except ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(str(x) for x in first["loc"])
+        raise ProfileError(f"instruments.{where}: {first['msg']}", file=profile.path) from None
+    return merged, f"bench profile {profile.path}"

@@ -65,11 +65,12 @@ Progress = Callable[[str, int, int], None]
 class Sequencer:
     """Runs the phases of a characterisation plan on one driver; collects what they measured."""
 
-    def __init__(self, driver: SetpointDriver, setup: TestSetup, plan_c: Any) -> None:
+    def __init__(self, driver: SetpointDriver, setup: TestSetup, plan_c: Any,
+                 instruments: Any = None) -> None:
         self.d = driver
         self.setup = setup
         self.c = plan_c
-        self.inst = Instruments.from_model(plan_c.instruments)
+        self.inst = Instruments.from_model(instruments or plan_c.instruments)
         self.settle = SettleLimits.from_model(plan_c.map.settle)
         self.chunk_s = plan_c.chunk_s
         self.voltage_v = setup.battery.ocv_v[0]
