@@ -19,7 +19,7 @@ import numpy as np
 from edtest.bench.base import Bench
 from edtest.control.monitor import stop_message
 from edtest.control.preview import D_CYCLE_TIME_S, D_SPEED_RPM, D_TORQUE_NM, N_DEMAND
-from edtest.control.system import CS_STOP_LIMIT, CS_STOP_VALUE, ControlSystem, make_control
+from edtest.control.system import CS, ControlSystem, make_control
 from edtest.errors import BenchError
 from edtest.params import TestSetup
 from edtest.record import STOP_TEXT, StopCode, StopReason
@@ -105,8 +105,8 @@ class SetpointDriver:
         if code != 0:
             t = max(self.control.step - 1, 0) * self.dt_s
             if not message:
-                message = (stop_message(code, float(self.control.state[CS_STOP_VALUE]),
-                                        float(self.control.state[CS_STOP_LIMIT]), t)
+                message = (stop_message(code, float(self.control.state[CS.STOP_VALUE]),
+                                        float(self.control.state[CS.STOP_LIMIT]), t)
                            if code != int(StopCode.INTERRUPTED) else
                            f"{STOP_TEXT[StopCode.INTERRUPTED]} at t = {t:.2f} s")
             raise BenchStopped(StopReason(StopCode(code), message, t, self.control.cycle_index))

@@ -7,8 +7,11 @@ loader.
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, TypeVar
+
+from pydantic import BaseModel
 
 from edtest.constants import J_PER_KWH, J_PER_WH, MS_PER_S, PCT_PER_UNIT, W_PER_KW
 from edtest.params import (
@@ -40,6 +43,13 @@ if TYPE_CHECKING:
     from edtest.plan.model import Plan
 
 WH_PER_KWH = J_PER_KWH / J_PER_WH
+R = TypeVar("R")
+
+
+def record_of(cls: type[R], section: BaseModel) -> R:
+    """The parameter record of a section generated from it (``sections.section_of``): same keys."""
+    keys = {f.name for f in dataclasses.fields(cls)} & set(type(section).model_fields)
+    return cls(**{k: getattr(section, k) for k in keys})
 
 
 def grade_rad(grade_pct: float) -> float:
@@ -126,26 +136,17 @@ def battery_params(battery: BatteryModel) -> BatteryParams:
 
 def dyno_params(plant: PlantModel) -> DynoParams:
     """The simulated plant's dynamometer system."""
-    d = plant.dyno
-    return DynoParams(gearbox_ratio=d.gearbox_ratio, gearbox_efficiency=d.gearbox_efficiency,
-                      inertia_kgm2=d.inertia_kgm2, speed_bandwidth_hz=d.speed_bandwidth_hz,
-                      max_torque_nm=d.max_torque_nm, max_speed_rpm=d.max_speed_rpm)
+    return record_of(DynoParams, plant.dyno)
 
 
 def delay_params(plant: PlantModel) -> BenchDelays:
     """The simulated plant's own (true) delays."""
-    return BenchDelays(command_delay_s=plant.command_delay_s,
-                       measurement_delay_s=plant.measurement_delay_s, jitter_s=plant.jitter_s,
-                       seed=plant.seed)
+    return record_of(BenchDelays, plant)
 
 
 def limit_params(lim: LimitsModel) -> Limits:
     """The limit monitor's limits."""
-    return Limits(max_speed_rpm=lim.max_speed_rpm, max_torque_nm=lim.max_torque_nm,
-                  max_current_a=lim.max_current_a, min_voltage_v=lim.min_voltage_v,
-                  max_winding_temp_c=lim.max_winding_temp_c,
-                  max_inverter_temp_c=lim.max_inverter_temp_c,
-                  feedback_timeout_s=lim.feedback_timeout_s)
+    return record_of(Limits, lim)
 
 
 def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup:
