@@ -108,7 +108,8 @@ def characterisation_summary(run: Any) -> list[str]:
         f"not settled, {val('points_skipped', '.0f')} skipped",
         f"  high-efficiency zone {val('high_efficiency_zone_pct', '.2f')} % (motoring "
         f"{val('high_efficiency_zone_motoring_pct', '.2f')} %, generating "
-        f"{val('high_efficiency_zone_generating_pct', '.2f')} %), peak efficiency "
+        f"{val('high_efficiency_zone_generating_pct', '.2f')} %; declared map "
+        f"{val('declared_map_zone_pct', '.2f')} %), peak efficiency "
         f"{val('peak_efficiency_pct', '.2f')} % at {val('peak_efficiency_speed_rpm', '.0f')} rpm "
         f"/ {val('peak_efficiency_torque_nm', '.0f')} N*m",
         f"  continuous power {val('continuous_power_kw', '.1f')} kW; measured vs declared map: "

@@ -8,6 +8,7 @@ plan names, read with the map loader): the checks and the report read this.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -15,7 +16,13 @@ import numpy as np
 
 from edtest.characterise.record import CharRecord, PointResult
 from edtest.characterise.sweep import continuous_power_w
-from edtest.characterise.zone import SpeedLines, ZoneShare, speed_lines, zone_share
+from edtest.characterise.zone import (
+    SpeedLines,
+    ZoneShare,
+    speed_lines,
+    zone_share,
+    zone_share_of,
+)
 from edtest.constants import PCT_PER_UNIT, RPM_PER_RADPS, W_PER_KW
 from edtest.errors import EdtestError
 from edtest.metrics import Metric
@@ -43,6 +50,22 @@ class VoltageResult:
     peaks: dict[str, Peak]
     declared_diff_pts: np.ndarray  # measured - declared, points, per settled point
     declared_pts: np.ndarray
+    declared_zone: ZoneShare | None = None  # the declared map's zone over the same speeds
+
+
+def declared_field(declared: tuple[np.ndarray, np.ndarray, np.ndarray]
+                   ) -> Callable[[str, np.ndarray, np.ndarray], np.ndarray]:
+    """The declared map as a field: bilinear, clamped to its grid (as ``map_efficiency``)."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    speed, torque, eta = declared
+    interp = RegularGridInterpolator((speed, torque), eta, method="linear")
+
+    def eta_of(quadrant: str, n: np.ndarray, t: np.ndarray) -> np.ndarray:
+        pts = np.stack([np.clip(np.abs(n), speed[0], speed[-1]),
+                        np.clip(t, torque[0], torque[-1])], axis=-1)
+        return interp(pts)
+    return eta_of
 
 
 @dataclass
@@ -96,9 +119,13 @@ def analyse(record: CharRecord) -> Analysis:
             for k, p in enumerate(pts):
                 dec[k] = map_efficiency(p.measured.speed_rpm, p.measured.torque_nm, *declared)
                 diff[k] = (p.measured.efficiency - dec[k]) * PCT_PER_UNIT
+        dzone = None
+        if declared is not None and zone is not None:
+            dzone = zone_share_of(declared_field(declared), record.setup.eds, threshold,
+                                  zone.speed_range_rpm)
         out.append(VoltageResult(v, pts, lines, zone, {q: _peak(pts, q) for q in
                                                        ("motoring", "generating")}, diff,
-                                 dec * PCT_PER_UNIT))
+                                 dec * PCT_PER_UNIT, dzone))
     a = Analysis(out, str(record.setup.eds.efficiency_map_file), why,
                  continuous_power_w(record.continuous))
     a.metrics = _metrics(record, a)
@@ -132,6 +159,9 @@ def _metrics(record: CharRecord, a: Analysis) -> dict[str, Metric]:
         "peak_generating_efficiency_pct": Metric(
             v.peaks["generating"].efficiency_pct if v else nan, "%",
             "highest settled generating system efficiency"),
+        "declared_map_zone_pct": Metric(
+            v.declared_zone.share_pct["total"] if v and v.declared_zone else nan, "%",
+            "the same share of the declared map (eds.efficiency_map_file), same speeds and raster"),
         "continuous_power_kw": Metric(a.continuous_w / W_PER_KW, "kW", (
             "highest mechanical power held for the continuous test's duration within its "
             "temperature limits")),

@@ -21,6 +21,7 @@ High-efficiency zone (:func:`zone_share`)
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -114,8 +115,18 @@ class ZoneShare:
 
 def zone_share(sl: SpeedLines, eds: EdsParams, threshold: float, *, n_speed: int = 1000,
                n_torque: int = 1000) -> ZoneShare:
-    """The high-efficiency-zone share of the envelope (see the module docstring for the method)."""
-    lo, hi = float(sl.speeds_rpm.min()), float(sl.speeds_rpm.max())
+    """The high-efficiency-zone share of the measured field (see the module docstring)."""
+    return zone_share_of(lambda q, n, t: field_at(sl, q, n, t), eds, threshold,
+                         (float(sl.speeds_rpm.min()), float(sl.speeds_rpm.max())),
+                         n_speed=n_speed, n_torque=n_torque)
+
+
+def zone_share_of(eta_of: Callable[[str, np.ndarray, np.ndarray], np.ndarray], eds: EdsParams,
+                  threshold: float, speed_range_rpm: tuple[float, float], *,
+                  n_speed: int = 1000, n_torque: int = 1000) -> ZoneShare:
+    """The zone share of any efficiency field ``eta_of(quadrant, speed, signed torque)`` over the
+    envelope between the given speeds (the same raster and rule as :func:`zone_share`)."""
+    lo, hi = speed_range_rpm
     share, zone, env = {}, {}, {}
     ds = (hi - lo) / n_speed
     n_c = lo + (np.arange(n_speed) + 0.5) * ds
@@ -126,7 +137,8 @@ def zone_share(sl: SpeedLines, eds: EdsParams, threshold: float, *, n_speed: int
         limit = envelope_limit_nm(n_c, eds, q)
         inside = t_c[None, :] <= limit[:, None]
         signed = t_c if q == "motoring" else -t_c
-        eta = field_at(sl, q, n_c[:, None], signed[None, :])
+        n2, t2 = np.broadcast_arrays(n_c[:, None], signed[None, :])
+        eta = eta_of(q, n2, t2)
         good = inside & (eta >= threshold)
         cell = ds * dt
         env[q] = float(inside.sum()) * cell

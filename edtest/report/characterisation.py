@@ -42,7 +42,7 @@ from edtest.report.results import metric_row, verdict_rows
 from edtest.report.summary import build_summary, jsonable, write_summary
 
 KEY_METRICS = ("high_efficiency_zone_pct", "high_efficiency_zone_motoring_pct",
-               "high_efficiency_zone_generating_pct", "peak_efficiency_pct",
+               "high_efficiency_zone_generating_pct", "declared_map_zone_pct", "peak_efficiency_pct",
                "peak_generating_efficiency_pct", "continuous_power_kw", "points_measured",
                "points_not_settled", "points_skipped", "map_vs_declared_mean_abs_pts",
                "map_vs_declared_max_abs_pts", "map_vs_declared_beyond_uncertainty",

@@ -25,7 +25,8 @@ def test_bus_eds_map_passes_on_sim_and_writes_its_run_folder(pytester: pytest.Py
         "bus_eds_map: * on bench sim",
         "  stop: characterisation completed at t = * s; bench time * s, wall * s",
         "  points: 189 measured, 0 not settled, 7 skipped",
-        "  high-efficiency zone * % (motoring * %, generating * %), peak efficiency * % at * rpm *",
+        "  high-efficiency zone * % (motoring * %, generating * %; declared map * %), peak "
+        "efficiency * % at * rpm *",
         "  continuous power * kW; measured vs declared map: mean 0.000, largest 0.000 efficiency "
         "points",
         "  checks: 5 passed, 0 failed",
@@ -39,6 +40,8 @@ def test_bus_eds_map_passes_on_sim_and_writes_its_run_folder(pytester: pytest.Py
     summary = json.loads((folder / "summary.json").read_text())
     metrics = {k: v["value"] for k, v in summary["metrics"].items()}
     assert 0.0 < metrics["high_efficiency_zone_pct"] <= 100.0
+    # the 14 x 14 grid's zone against the same integral over the map the bench simulates
+    assert abs(metrics["high_efficiency_zone_pct"] - metrics["declared_map_zone_pct"]) < 0.5
     assert 90.0 < metrics["peak_efficiency_pct"] < 100.0
     assert 120.0 <= metrics["continuous_power_kw"] <= 250.0
     assert summary["verdict"] == "PASS"
