@@ -188,6 +188,12 @@ def write_characterisation_folder(rec: CharRecord, a: Analysis, results: list[Ch
         files=files, extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures]},
                             "characterisation": jsonable({
                                 "zones": ctx["zones"], "points": rows,
+                                "external": [{"speed_rpm": e.speed_rpm, "quadrant": e.quadrant,
+                                              "declared_nm": e.declared_nm,
+                                              "commanded_nm": e.commanded_nm,
+                                              "torque_nm": e.measured.torque_nm,
+                                              "mech_power_kw": e.measured.mech_power_w / W_PER_KW}
+                                             for e in rec.external],
                                 "skipped": rec.skipped, "pauses": rec.pauses,
                                 "continuous": [{k: getattr(c, k) for k in
                                                 ("power_w", "torque_nm", "held", "held_s",

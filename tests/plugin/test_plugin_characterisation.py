@@ -45,6 +45,9 @@ def test_bus_eds_map_passes_on_sim_and_writes_its_run_folder(pytester: pytest.Py
     assert 90.0 < metrics["peak_efficiency_pct"] < 100.0
     assert 120.0 <= metrics["continuous_power_kw"] <= 250.0
     assert summary["verdict"] == "PASS"
+    curve = {(e["speed_rpm"], e["quadrant"]): e for e in summary["characterisation"]["external"]}
+    assert curve[(2000.0, "motoring")]["mech_power_kw"] == pytest.approx(250.0, abs=0.5)
+    assert len(summary["characterisation"]["points"]) == 189
     assert summary["identity"]["plan_sha256"] == edtest.plan.load_plan(PLAN).sha256
     head = (folder / "efficiency_map.csv").read_text().splitlines()[:6]
     assert any(line.startswith("# edtest-characterisation: plan=bus_eds_map plan_sha256=")
