@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+import re
 import time
 from collections.abc import Callable
 from typing import Any
@@ -85,10 +86,13 @@ def run_characterisation(plan: Any, bench: Bench, *, meta: dict[str, Any] | None
     record.data = recording.data().copy()
     record.extras.update(bench.extras())
     identity = getattr(bench, "identity", None)
+    volts = ", ".join(f"{v:g}" for v in m.dc_voltages_v)
     record.meta = {
         "edtest_version": edtest.__version__,
         "bench_kind": getattr(identity, "kind", type(bench).__name__),
-        "bench_description": getattr(identity, "description", ""),
+        "bench_description": re.sub(  # the battery simulator holds a voltage: no pack to name
+            r", battery [^,]*kWh", f", battery simulator in voltage mode ({volts} V)",
+            getattr(identity, "description", "")),
         "cycle_name": "steady-state characterisation",
         "started_utc": started,
         "bench_time_s": driver.time_s,

@@ -49,6 +49,7 @@ KEY_METRICS = ("high_efficiency_zone_pct", "high_efficiency_zone_motoring_pct",
                "bench_time_s")
 
 
+_NOT_IDENTITY = ("Cycle source", "Cycle file SHA-256")
 _NOT_A_LIMIT = ("SOC threshold", "Maximum number of cycles", "Maximum test time")
 
 
@@ -142,11 +143,15 @@ def _context(rec: CharRecord, a: Analysis, results: list[CheckResult], ident: di
     zones = [{"voltage_v": v.voltage_v, **({q: v.zone.share_pct[q] for q in
                                             ("motoring", "generating", "total")}
                                          if v.zone else {})} for v in a.voltages]
+    stop = idn.stop_info(rec)  # type: ignore[arg-type]
+    if not rec.stop.aborted:  # a completed characterisation has no "time limit" to name
+        stop["line"] = rec.stop.message
+    rows_id = [r for r in identity_rows(ident) if r[0] not in _NOT_IDENTITY]
     return {
-        "ident": ident, "identity_rows": identity_rows(ident), "verdict": verdict,
+        "ident": ident, "identity_rows": rows_id, "verdict": verdict,
         "verdict_cls": verdict.replace(" ", "-"),
         "checks": {"total": len(results), "passed": n_pass, "failed": len(results) - n_pass},
-        "stop": idn.stop_info(rec),  # type: ignore[arg-type]
+        "stop": stop,
         "verdict_rows": verdict_rows(results),
         "key_rows": [metric_row(k, a.metrics[k]) for k in KEY_METRICS if k in a.metrics],
         "eds_rows": st.eds_table(rec.setup), "dyno_rows": st.dyno_table(rec.setup),
