@@ -41,6 +41,8 @@ from edtest.sweep.analysis import (
 )
 from edtest.sweep.model import Sweep
 
+#: The pass map's row when only one parameter is swept.
+ONE_ROW = "_one_row"
 #: Metrics shown in the variants table beside the parameters.
 KEY_METRICS = [CONSUMPTION, RANGE, "speed_rms_kmh", "soc_final", "peak_dc_power_kw"]
 
@@ -122,8 +124,9 @@ def _sensitivity_rows(sens: pd.DataFrame, units: dict[str, str]) -> list[dict[st
 
 
 def _pass_figure(frame: pd.DataFrame, axes: list[str], folder: Path) -> FigureSpec:
-    if len(axes) == 1:
-        axes = [axes[0], axes[0]]
+    if len(axes) == 1:  # one parameter: a single row of cells
+        frame = frame.assign(**{ONE_ROW: "all variants"})
+        axes = [axes[0], ONE_ROW]
     x, y = axes
     continuous = any(frame[a].nunique() > 12 and numeric(frame, a) for a in (x, y))
     fig, ax = new_figure(9.0)
@@ -158,8 +161,9 @@ def _pass_figure(frame: pd.DataFrame, axes: list[str], folder: Path) -> FigureSp
                    + (" (other swept parameters vary within a cell)." if pm.count.max() > 1
                       else "."))
     ax.set_xlabel(mpl_text(_label(x)))
-    ax.set_ylabel(mpl_text(_label(y)))
-    spec = FigureSpec("figures/pass_map.svg", f"Pass/fail over {x} and {y}", caption)
+    ax.set_ylabel("" if y == ONE_ROW else mpl_text(_label(y)))
+    title = f"Pass/fail over {x}" + ("" if y == ONE_ROW else f" and {y}")
+    spec = FigureSpec("figures/pass_map.svg", title, caption)
     save_svg(fig, folder / spec.file)
     return spec
 

@@ -178,8 +178,10 @@ def test_crashing_task_on_dask_is_recorded(tmp_path, monkeypatch):
 def test_run_folders_on_request(tmp_path):
     path = write_sweep(tmp_path, "parameters:\n  vehicle.payload_kg: [0]\nrun_folders: true\n"
                                  "report: {pdf: false}\n")
-    outcome = run_sweep(path, report_dir=tmp_path, workers=0, report=False)
+    outcome = run_sweep(path, report_dir=tmp_path, workers=0)
     folder = pd.read_parquet(outcome.table)["run_folder"][0]
+    html = (tmp_path / "sweep" / "sweep.html").read_text(encoding="utf-8")
+    assert "Pass/fail over vehicle.payload_kg." in html  # one parameter: one row of cells
     assert folder.startswith(str((tmp_path / "sweep" / "runs").resolve()))
     assert (tmp_path / "sweep" / "runs").is_dir()
     from pathlib import Path
