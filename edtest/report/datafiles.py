@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from edtest.fsutil import atomic_path
 from edtest.report.identity import parse_utc
 from edtest.run.record import RunRecord
 from edtest.signals import CHANNELS, COL_TIME_S
@@ -119,7 +120,8 @@ def write_mdf4(record: RunRecord, path: Path, *, identity: dict[str, Any] | None
                     common_timebase=True)
             else:
                 mdf.extend(0, [(time_s, None)] + [(cols[i], None) for i in others])
-        mdf.save(path, overwrite=True, compression=2)
+        with atomic_path(path) as tmp:  # complete or absent (edtest.fsutil)
+            mdf.save(tmp, overwrite=True, compression=2)
     finally:
         mdf.close()
     return path
@@ -158,8 +160,9 @@ def write_parquet(record: RunRecord, path: Path, *, identity: dict[str, Any] | N
     schema = pa.schema(fields, metadata=meta)
     floats = [f.name for f in fields if pa.types.is_floating(f.type)]
     # Byte-stream split + zstd: float columns compress about twice as well, and faster.
-    with pq.ParquetWriter(path, schema, compression="zstd", compression_level=1,
-                          use_dictionary=False, use_byte_stream_split=floats) as writer:
+    with atomic_path(path) as tmp, pq.ParquetWriter(
+            tmp, schema, compression="zstd", compression_level=1, use_dictionary=False,
+            use_byte_stream_split=floats) as writer:
         for cols in column_chunks(record, dtypes):
             writer.write_table(pa.Table.from_arrays([pa.array(c) for c in cols], schema=schema))
     return path

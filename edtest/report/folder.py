@@ -11,6 +11,10 @@
         plan.yaml          the plan exactly as run (byte-identical)
         figures/*.svg      the plots (matplotlib, SVG)
         <can log>          the CAN trace (BLF/ASC) when the bench recorded one
+        INCOMPLETE.json    only while the folder is written, or if writing it was interrupted
+
+Every file is written under a temporary name and renamed when complete (:mod:`edtest.fsutil`);
+the marker is written first and removed last, so a folder without it is complete.
 
 The data files are written in worker threads (asammdf's deflate and pyarrow release the GIL)
 while the figures are drawn, so a depletion run's folder is written in a few seconds.
@@ -25,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from edtest.checks.result import CheckResult
+from edtest.fsutil import atomic_path, atomic_write_bytes, run_folder_writing
 from edtest.metrics import Metric
 from edtest.report import identity as idn
 from edtest.report.context import run_context
@@ -97,7 +102,8 @@ def _move_can_logs(record: RunRecord, folder: Path) -> list[dict[str, Any]]:
             continue
         dst = folder / src.name
         if src.resolve() != dst.resolve():
-            shutil.move(src, dst)
+            with atomic_path(dst) as tmp:  # a copy across file systems is never half a log
+                shutil.move(src, tmp)
         out.append({"name": dst.name, "bytes": dst.stat().st_size, "source": str(src)})
     return out
 
@@ -149,36 +155,37 @@ def write_run_folder(
     plan = idn.resolve_plan(record.meta, plan_path, plan_text)
     ident = idn.identity(record, plan)
     folder = make_folder(Path(out_root), ident["plan_name"], record.meta, name)
-    figdir = folder / "figures"
-    if figdir.is_dir():
-        for old in figdir.glob("*.svg"):
-            old.unlink()
-    with ThreadPoolExecutor(max_workers=2, thread_name_prefix="edtest-report") as pool:
-        futures: dict[str, Future[str]] = {
-            "signals.mf4": pool.submit(_data_file, write_mdf4, record, folder / "signals.mf4",
-                                       ident),
-            "signals.parquet": pool.submit(_data_file, write_parquet, record,
-                                           folder / "signals.parquet", ident),
-        }
-        if plan.content:
-            (folder / "plan.yaml").write_bytes(plan.content)
-        elif (folder / "plan.yaml").exists():  # a reused folder: no stale plan beside this run
-            (folder / "plan.yaml").unlink()
-        can_logs = _move_can_logs(record, folder)
-        figures = RunPlots(record, folder).all()
-        hashes = {k: f.result() for k, f in futures.items()}
-    files = _files(folder, hashes, figures, can_logs, bool(plan.content), pdf)
-    ctx = run_context(record, metrics, results, ident, plan, figures, files, can_logs)
-    html = render_html("run.html.j2", ctx, folder / "report.html")
-    pages = render_pdf(html, folder / "report.pdf") if pdf else None
-    summary = build_summary(
-        identity=ident, verdict=ctx["verdict"], stop=ctx["stop"], results=results,
-        metrics=metrics, road_test=ctx["table2_rows"], setup=record.setup,
-        timing=ctx["timing"], can_log=can_logs[0] if can_logs else None,
-        files=_final_files(folder, files),
-        extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures]}},
-    )
-    write_summary(summary, folder / "summary.json")
+    with run_folder_writing(folder, "the run folder"):
+        figdir = folder / "figures"
+        if figdir.is_dir():
+            for old in figdir.glob("*.svg"):
+                old.unlink()
+        with ThreadPoolExecutor(max_workers=2, thread_name_prefix="edtest-report") as pool:
+            futures: dict[str, Future[str]] = {
+                "signals.mf4": pool.submit(_data_file, write_mdf4, record, folder / "signals.mf4",
+                                           ident),
+                "signals.parquet": pool.submit(_data_file, write_parquet, record,
+                                               folder / "signals.parquet", ident),
+            }
+            if plan.content:
+                atomic_write_bytes(folder / "plan.yaml", plan.content)
+            elif (folder / "plan.yaml").exists():  # a reused folder: no stale plan beside this run
+                (folder / "plan.yaml").unlink()
+            can_logs = _move_can_logs(record, folder)
+            figures = RunPlots(record, folder).all()
+            hashes = {k: f.result() for k, f in futures.items()}
+        files = _files(folder, hashes, figures, can_logs, bool(plan.content), pdf)
+        ctx = run_context(record, metrics, results, ident, plan, figures, files, can_logs)
+        html = render_html("run.html.j2", ctx, folder / "report.html")
+        pages = render_pdf(html, folder / "report.pdf") if pdf else None
+        summary = build_summary(
+            identity=ident, verdict=ctx["verdict"], stop=ctx["stop"], results=results,
+            metrics=metrics, road_test=ctx["table2_rows"], setup=record.setup,
+            timing=ctx["timing"], can_log=can_logs[0] if can_logs else None,
+            files=_final_files(folder, files),
+            extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures]}},
+        )
+        write_summary(summary, folder / "summary.json")
     return folder
 
 

@@ -22,6 +22,7 @@ import matplotlib as mpl  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from edtest.constants import S_PER_H, S_PER_MIN  # noqa: E402
+from edtest.fsutil import atomic_path  # noqa: E402
 
 #: Text width of the report page, cm (A4 210 mm minus 2 x 16 mm margins is 178 mm).
 FIG_WIDTH_CM = 17.0
@@ -76,7 +77,8 @@ def new_figure(height_cm: float, nrows: int = 1, ncols: int = 1, **kwargs: objec
 def save_svg(fig: Figure, path: Path) -> Path:
     """Write ``fig`` as SVG (no timestamp, stable ids) and free it."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, format="svg", metadata={"Date": None, "Creator": "edtest report"})
+    with atomic_path(path, durable=False) as tmp:  # figures are redrawn from the data
+        fig.savefig(tmp, format="svg", metadata={"Date": None, "Creator": "edtest report"})
     fig.clear()
     return path
 

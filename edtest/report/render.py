@@ -9,6 +9,7 @@ from typing import Any
 from jinja2 import Environment, PackageLoader, StrictUndefined
 from markupsafe import Markup
 
+from edtest.fsutil import atomic_path, atomic_write_text
 from edtest.report.formatting import fmt_bytes, fmt_fixed, fmt_num, fmt_qty, fmt_unit
 
 _ENV: Environment | None = None
@@ -40,7 +41,7 @@ def render_html(template: str, context: dict[str, Any], path: Path) -> Path:
     """Render ``template`` with ``context`` (plus the stylesheet) to ``path`` (UTF-8)."""
     # The stylesheet is our own file: inserted as is (escaping would break its quotes).
     html = environment().get_template(template).render(css=Markup(stylesheet()), **context)
-    path.write_text(html, encoding="utf-8")
+    atomic_write_text(path, html)
     return path
 
 
@@ -56,5 +57,6 @@ def render_pdf(html_path: Path, pdf_path: Path) -> int:
         if logger.level == logging.NOTSET:
             logger.setLevel(logging.ERROR)
     document = HTML(filename=str(html_path), base_url=str(html_path.parent)).render()
-    document.write_pdf(str(pdf_path))
+    with atomic_path(pdf_path) as tmp:
+        document.write_pdf(str(tmp))
     return len(document.pages)

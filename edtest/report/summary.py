@@ -26,6 +26,7 @@ import numpy as np
 
 from edtest.checks.result import CheckResult
 from edtest.metrics import Metric
+from edtest.fsutil import atomic_write_text
 
 SCHEMA = "edtest.summary/1"
 
@@ -98,6 +99,5 @@ def build_summary(
 
 def write_summary(doc: dict[str, Any], path: Path) -> Path:
     """Write ``doc`` as indented UTF-8 JSON (strict: no NaN)."""
-    path.write_text(json.dumps(doc, indent=2, ensure_ascii=False, allow_nan=False) + "\n",
-                    encoding="utf-8")
+    atomic_write_text(path, json.dumps(doc, indent=2, ensure_ascii=False, allow_nan=False) + "\n")
     return path
