@@ -69,13 +69,13 @@ from edtest.control.system import make_control
 from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
 from edtest.plant.plant import make_plant, plant_step
 
-Device = Literal["dyno", "eds", "bat"]
+Device = Literal["dyno", "eds", "bat", "estop"]
 #: The device that receives each logical command signal.
 _DEVICE_OF: dict[str, Device] = {
     "speed_cmd_rpm": "dyno", "dyno_ramp_rate_rpm_per_s": "dyno", "dyno_mode": "dyno",
     "torque_cmd_nm": "eds", "eds_mode": "eds",
     "bat_voltage_cmd_v": "bat", "bat_resistance_cmd_ohm": "bat", "bat_max_discharge_cmd_a": "bat",
-    "bat_max_charge_cmd_a": "bat", "bat_mode": "bat",
+    "bat_max_charge_cmd_a": "bat", "bat_mode": "bat", "emergency_stop": "estop",
 }
 
 
@@ -89,12 +89,17 @@ class Injection:
 
     ``kind``: ``stop_feedback`` (send nothing more; ``target`` a message name or "" for all),
     ``freeze_counter`` / ``jump_counter`` / ``bad_checksum`` (on message ``target``),
-    ``device_fault`` (``target`` = dyno | eds | bat).
+    ``device_fault`` (``target`` = dyno | eds | bat), ``runaway`` (the dynamometer stops
+    following its set-point and modes and accelerates at ``value`` rpm/s, 0: holds its speed,
+    until the emergency stop trips it; the e-stop chain is hard-wired, separate from the
+    converter's control).
     """
 
-    kind: Literal["stop_feedback", "freeze_counter", "jump_counter", "bad_checksum", "device_fault"]
+    kind: Literal["stop_feedback", "freeze_counter", "jump_counter", "bad_checksum", "device_fault",
+                  "runaway"]
     at_s: float
     target: str = ""
+    value: float = 0.0
 
 
 def prepared_command(setup: TestSetup) -> np.ndarray:
@@ -144,6 +149,8 @@ class BenchEmulator:
         self._fb_period = {c.name: max(1, round(c.cycle_time_s / self.dt_s)) for c in self.profile.feedback}
         self.faults: dict[Device, str] = {}
         self._ramp_rpm: float | None = None
+        self._runaway_rpm: float | None = None
+        self.estopped_at_s: float | None = None  # when the emergency stop tripped (latched)
         self._jitter = JitterSource(setup.delays.seed)
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -228,10 +235,14 @@ class BenchEmulator:
             self._rx_counter[codec.frame_id] = decoded.counter
         self._rx_time[device] = now_s
         self.values.update(decoded.values)
+        if decoded.values.get("emergency_stop") == "stop" and self.estopped_at_s is None:
+            self.estopped_at_s = now_s  # every device trips, latched until a reset at the bench
         self._pending.add(codec.frame_id)
 
     def _fault(self, device: Device, why: str) -> None:
         self.faults.setdefault(device, why)
+        if device == "estop" and self.estopped_at_s is None:  # a bad e-stop frame trips the chain
+            self.estopped_at_s = self.time_s
 
     def _watchdog(self) -> None:
         for device in ("dyno", "eds", "bat"):
@@ -267,6 +278,16 @@ class BenchEmulator:
         cmd[CMD_TORQUE_NM] = float(v.get("torque_cmd_nm", 0.0)) if eds_run and "eds" not in self.faults else 0.0
         if not bat_run or "bat" in self.faults:
             cmd[CMD_BAT_MAX_DISCHARGE_A] = cmd[CMD_BAT_MAX_CHARGE_A] = 0.0
+        runaway = next((i for i in self.injections if i.kind == "runaway" and self.time_s >= i.at_s),
+                       None)
+        if runaway is not None and self.estopped_at_s is None:  # ignores set-point and mode
+            if self._runaway_rpm is None:
+                self._runaway_rpm = float(self.meas[MEAS_SPEED_RPM])
+            self._runaway_rpm += math.copysign(runaway.value * self.dt_s, self._runaway_rpm or 1.0)
+            cmd[CMD_SPEED_RPM], cmd[CMD_ENABLE] = self._runaway_rpm, 1.0
+        if self.estopped_at_s is not None:  # converter STO + brake, pulses off, contactors open
+            cmd[CMD_ENABLE] = cmd[CMD_TORQUE_NM] = cmd[CMD_SPEED_RPM] = 0.0
+            cmd[CMD_BAT_MAX_DISCHARGE_A] = cmd[CMD_BAT_MAX_CHARGE_A] = 0.0
         return cmd
 
     def _tick_plant(self) -> None:
@@ -295,8 +316,10 @@ class BenchEmulator:
             "torque_limited": float(bool(status & STATUS_TORQUE_LIMITED)),
             "current_limited": float(bool(status & STATUS_CURRENT_LIMITED)),
             "power_limited": float(bool(status & STATUS_POWER_LIMITED)),
-            "dyno_mode_fb": "ramp_down" if self._ramp_rpm is not None else v.get("dyno_mode", "idle"),
-            "eds_mode_fb": v.get("eds_mode", "idle"), "bat_mode_fb": v.get("bat_mode", "idle"),
+            "dyno_mode_fb": "idle" if self.estopped_at_s is not None else (
+                "ramp_down" if self._ramp_rpm is not None else v.get("dyno_mode", "idle")),
+            "eds_mode_fb": "idle" if self.estopped_at_s is not None else v.get("eds_mode", "idle"),
+            "bat_mode_fb": "idle" if self.estopped_at_s is not None else v.get("bat_mode", "idle"),
         }
 
     def _send_feedback(self, *, all_messages: bool) -> None:

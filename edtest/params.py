@@ -225,6 +225,7 @@ class Limits:
     max_winding_temp_c: float = 160.0
     max_inverter_temp_c: float = 105.0
     feedback_timeout_s: float = 0.1
+    standstill_rpm: float = 20.0  # the safe stop ends when |measured speed| is at most this
 
 
 @dataclass(frozen=True)

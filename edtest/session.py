@@ -104,6 +104,15 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
     BenchConnectionError
         The bench could not be opened (the caller turns it into one line and exit code 4).
     """
+    from edtest.interrupts import stop_signals_handled
+
+    with stop_signals_handled():  # SIGINT/SIGTERM/SIGHUP: the safe stop, the record kept
+        return _execute_plan(plan, system, bench=bench, report_root=report_root, pdf=pdf,
+                             progress=progress)
+
+
+def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_root: Path | None,
+                  pdf: bool, progress: ProgressFn | None) -> PlanRun:
     from edtest.metrics.core import compute_metrics
 
     run = PlanRun(plan, system, bench)
@@ -113,14 +122,20 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
                                   log_dir=None if report_root is None else report_root / "can-logs")
     except BenchConnectionError:
         raise
-    except Exception as error:  # noqa: BLE001 - kept, so that the plan's checks fail, not re-run
-        run.error = error
+    except (Exception, KeyboardInterrupt) as error:  # noqa: BLE001 - kept, so the checks fail
+        run.error = error if isinstance(error, Exception) else RunAborted(_signal_text(error))
         return run
-    run.metrics = compute_metrics(run.record, **_segment_weighting(setup.cycle,
-                                                                   plan.cycle.vehicle_class))
-    if plan.control.compare_without_preview and not run.record.stop.aborted:
-        _baseline_without_preview(run, setup, progress)
-    run.results = run_checks(plan, run.record, run.metrics)
+    try:
+        run.metrics = compute_metrics(run.record, **_segment_weighting(setup.cycle,
+                                                                       plan.cycle.vehicle_class))
+        if plan.control.compare_without_preview and not run.record.stop.aborted:
+            _baseline_without_preview(run, setup, progress)
+        run.results = run_checks(plan, run.record, run.metrics)
+    except KeyboardInterrupt as interrupt:  # after the run: keep the record, say so, no checks
+        run.error = RunAborted(f"{_signal_text(interrupt)} while computing the metrics and checks "
+                               f"(the run itself ended: {run.record.stop.message})")
+        _mark_aborted(run, interrupt, "metrics")
+        return run
     if report_root is None:
         run.report_error = "not written (--no-report)"
     else:
@@ -185,6 +200,32 @@ def _write_report(run: PlanRun, report_root: Path, pdf: bool) -> None:
     except Exception as error:  # noqa: BLE001 - a report failure is shown, never hidden
         run.report_error = f"NOT WRITTEN: {type(error).__name__}: {error}"
         run.report_failed = True
+    except KeyboardInterrupt as interrupt:  # the folder keeps its INCOMPLETE marker
+        run.report_error = (f"NOT WRITTEN: {_signal_text(interrupt)} while writing the report "
+                            "(the run folder is marked INCOMPLETE)")
+        run.report_failed = True
+        _mark_aborted(run, interrupt, "report")
+
+
+class RunAborted(Exception):
+    """A stop signal ended the session outside the bench run (the run's checks fail with it)."""
+
+
+def _signal_text(interrupt: BaseException) -> str:
+    return f"interrupted by the operator ({getattr(interrupt, 'name', 'SIGINT')})"
+
+
+def _mark_aborted(run: PlanRun, interrupt: BaseException, phase: str) -> None:
+    """A run whose session was interrupted after the bench run is ABORTED: its stop says so."""
+    from dataclasses import replace
+
+    from edtest.run.record import StopCode
+
+    stop = run.record.stop
+    if not stop.aborted:
+        run.record.stop = replace(stop, code=StopCode.INTERRUPTED,
+                                  message=f"{_signal_text(interrupt)} during the {phase} "
+                                          f"(the run had ended: {stop.message})")
 
 
 def write_comparison_report(runs: list[PlanRun], report_root: Path, pdf: bool = True) -> str:

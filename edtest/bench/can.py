@@ -18,10 +18,14 @@ lock-step (``realtime=False``)
     emulator) the peer is stepped right after the commands are sent, so a run goes as fast as the
     frames go and is deterministic. The bench clock is then ``k*dt``.
 
-Safety: after any fault, and in :meth:`safe_stop`, the bench sends the safe state instead of the
-commands: zero torque (motor controller idle), a dynamometer speed ramp to standstill, battery
-simulator current limits at 0 A and finally its output off. Every frame sent and received goes to
-a python-can logger (BLF or ASC) whose path :meth:`extras` reports.
+Safety: after any fault, and in :meth:`safe_stop`, the bench runs the safe-stop sequence
+(:mod:`edtest.bench.safestop`) instead of the commands: zero torque (motor controller idle),
+battery simulator current limits at 0 A, a dynamometer speed ramp from the *measured* speed to
+standstill, checked step by step against the measured values, escalated to the emergency stop of
+every device when a device does not follow; then every device idle. Signals during the sequence
+never abandon it (:func:`edtest.interrupts.shielded`). A failed CAN write during the sequence is
+counted and retried on the next step, never raised. Every frame sent and received goes to a
+python-can logger (BLF or ASC) whose path :meth:`extras` reports.
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ from typing import Any, Callable
 import can
 import numpy as np
 
+from edtest import interrupts
 from edtest.bench.base import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
@@ -51,6 +56,7 @@ from edtest.bench.base import (
 )
 from edtest.bench.pacing import Pacer
 from edtest.bench.profile import BenchProfile
+from edtest.bench.safestop import SafeStopSequence, StopRules
 from edtest.bench.supervisor import Fault, Supervisor
 from edtest.errors import BenchError
 from edtest.params import TestSetup
@@ -115,6 +121,7 @@ class CanBench(Bench):
                 raise BenchError(f"feedback timeout {timeout:g} s is less than twice the cycle time of "
                                  f"{codec.name} ({codec.cycle_time_s:g} s): raise it in the plan or profile")
         self.supervisor = Supervisor(profile.feedback, timeout)
+        self._feedback_timeout_s = timeout
         self._counter = {c.name: 0 for c in profile.commands}
         # when each command message went out last (perf_counter s, step), and its period in steps
         self._sent_s = {c.name: -math.inf for c in profile.commands}
@@ -133,7 +140,8 @@ class CanBench(Bench):
         self._keeper: threading.Thread | None = None
         self._keeper_stop = threading.Event()
         self._last_cmd = new_command()
-        self._fault_since_s: float | None = None
+        self.sequence: SafeStopSequence | None = None  # the safe stop, once begun
+        self._send_errors: list[str] = []  # CAN writes that failed during the safe stop
         self._stopped: str | None = None
         self._closers: list[Callable[[], None]] = []
         self.emulator: Any = None  # the in-process bench emulator of a virtual bench (tests)
@@ -153,7 +161,7 @@ class CanBench(Bench):
                 self._start()
             self._hold_since = None
             if self.supervisor.fault is not None or self._stopped is not None:
-                self._send(self._safe_values(self._since_fault()), all_messages=not self.realtime)
+                self._send_safe(all_messages=not self.realtime)
             else:
                 self._last_cmd = np.array(cmd, dtype=np.float64)
                 self._send(self._command_values(cmd), all_messages=not self.realtime)
@@ -163,29 +171,58 @@ class CanBench(Bench):
             return meas
 
     def safe_stop(self, reason: str) -> None:
-        """Send the safe state until the dynamometer has ramped to standstill (and at least
-        ``safe_stop.min_duration_s``), then the devices' idle state. Idempotent."""
-        with self._lock:
+        """Run the safe-stop sequence to its end (:mod:`edtest.bench.safestop`): ramp from the
+        measured speed to standstill, escalate to the emergency stop when a device does not
+        follow, then every device idle. Signals cannot abandon it; a third Ctrl-C escalates it.
+        Idempotent; never raises for a failed CAN write (it is counted in the record)."""
+        with self._lock, interrupts.shielded():
             if self._stopped is not None:
                 return
             self._stopped = reason
             if self._tick == 0:
                 self._start()
-            self._ramp_to_standstill()
+            fresh = self.sequence is None
+            seq = self._begin_sequence(reason)
+            if fresh:  # judge the start at once (at standstill: straight to idle)
+                seq.update(self.now_s(), self.supervisor.check_timeouts(self.now_s()))
+            while not seq.done:
+                if interrupts.estop_requested():
+                    seq.request_estop(self.now_s(), "the operator (signal during the safe stop)")
+                self._send_safe(all_messages=not self.realtime)
+                self._end_step()
+                seq.update(self.now_s(), self.supervisor.check_timeouts(self.now_s()))
 
-    def _ramp_to_standstill(self) -> None:
-        """The speed set-point ramps on from where it is (a fault may have started the ramp)."""
+    def _rules(self) -> StopRules:
         ss = self.profile.safe_stop
-        since0 = self._since_fault()
-        speed = abs(self._ramp_speed(since0))
-        ramp_s = min(speed / ss.dyno_ramp_rate_rpm_per_s, ss.max_duration_s)
-        n_ramp = math.ceil(ramp_s / self.dt_s - 1e-9)  # (0.1 / 0.01 is 10.000000000000002)
-        n_hold = max(1, math.ceil(ss.min_duration_s / self.dt_s - 1e-9))
-        for k in range(n_ramp + n_hold):
-            values = self._safe_values(since0 + k * self.dt_s, final=k >= n_ramp)
-            self._send(values, all_messages=not self.realtime)
-            self._end_step()
-            self.supervisor.check_timeouts(self.now_s())
+        return StopRules(
+            ramp_rate_rpm_per_s=ss.dyno_ramp_rate_rpm_per_s,
+            standstill_rpm=self.setup.limits.standstill_rpm,
+            follow_tolerance_rpm=ss.follow_tolerance_rpm, follow_time_s=ss.follow_time_s,
+            torque_tolerance_nm=ss.torque_tolerance_nm, current_tolerance_a=ss.current_tolerance_a,
+            min_duration_s=ss.min_duration_s, max_duration_s=ss.max_duration_s,
+            feedback_timeout_s=self._feedback_timeout_s)
+
+    def _begin_sequence(self, reason: str) -> SafeStopSequence:
+        """The safe stop in progress, begun now from the newest measurement if none is."""
+        if self.sequence is None:
+            self.sequence = SafeStopSequence(self._rules(), reason, self.now_s(),
+                                             self.supervisor.meas.copy(),
+                                             float(self._last_cmd[CMD_SPEED_RPM]))
+        return self.sequence
+
+    def _send_safe(self, *, all_messages: bool, by_step: bool = True) -> None:
+        """Send the frames of the safe stop's current phase (the sequence begins on first use:
+        at a fault, from the measurement of that moment). A failed write is kept, not raised."""
+        fault = self.supervisor.fault
+        seq = self._begin_sequence(self._stopped if self._stopped is not None
+                                   else (fault.message if fault is not None else "bench fault"))
+        if self._stopped is None and not seq.done:
+            seq.update(self.now_s(), self.supervisor.meas)  # during a run's fault steps
+        try:
+            self._send(self._phase_values(seq), all_messages=all_messages, by_step=by_step)
+        except BenchError as error:
+            if len(self._send_errors) < 20:
+                self._send_errors.append(f"t = {self.now_s():.3f} s: {error}")
 
     def close(self) -> None:
         """Safe stop (if not done), close the log and the bus, stop attached helpers."""
@@ -226,6 +263,9 @@ class CanBench(Bench):
         if self.fault is not None:
             out["bench_fault"] = {"code": self.fault.code.name, "message": self.fault.message,
                                   "time_s": self.fault.time_s}
+        if self.sequence is not None:
+            out["safe_stop"] = self.sequence.record()
+            out["safe_stop"]["send_errors"] = list(self._send_errors)
         return out
 
     def last_frames(self) -> list[dict[str, Any]]:
@@ -294,26 +334,16 @@ class CanBench(Bench):
                     self.supervisor.latch(FAULT_COMM_TIMEOUT, f"control loop stalled for {held:.3f} s "
                                           f"> {max_hold:g} s at t = {self.now_s():.3f} s", self.now_s())
                 if self.supervisor.fault is not None:
-                    self._send(self._safe_values(self._since_fault()), all_messages=False, by_step=False)
+                    self._send_safe(all_messages=False, by_step=False)
                 else:
                     self._send(self._command_values(self._last_cmd), all_messages=False, by_step=False)
                 self._drain()
                 self.supervisor.check_timeouts(self.now_s())
 
-    def _since_fault(self) -> float:
-        if self._fault_since_s is None:
-            self._fault_since_s = self.now_s()
-        return self.now_s() - self._fault_since_s
-
-    def _ramp_speed(self, since_s: float) -> float:
-        """The dynamometer's safe-stop set-point ``since_s`` after the stop, rpm."""
-        speed = float(self._last_cmd[CMD_SPEED_RPM])
-        ramp = self.profile.safe_stop.dyno_ramp_rate_rpm_per_s
-        return math.copysign(max(abs(speed) - ramp * since_s, 0.0), speed)
-
     def _command_values(self, cmd: np.ndarray) -> dict[str, Any]:
         run = cmd[CMD_ENABLE] > 0.5
         return {
+            "emergency_stop": "clear",
             "speed_cmd_rpm": float(cmd[CMD_SPEED_RPM]),
             "dyno_ramp_rate_rpm_per_s": self.profile.safe_stop.dyno_ramp_rate_rpm_per_s,
             "dyno_mode": "run" if run else "idle",
@@ -326,16 +356,21 @@ class CanBench(Bench):
             "bat_mode": "run" if run else "idle",
         }
 
-    def _safe_values(self, since_s: float, *, final: bool = False) -> dict[str, Any]:
-        """The safe state ``since_s`` after the stop: zero torque, speed ramp, no battery current."""
+    def _phase_values(self, seq: SafeStopSequence) -> dict[str, Any]:
+        """The frames' values in the safe stop's phase: zero torque and no battery current
+        throughout; the speed ramp (``ramp``); every device idle (``idle``, ``done``); the
+        emergency stop set and every device idle (``estop``, and ever after)."""
+        ramp = seq.phase == "ramp"
         values = self._command_values(self._last_cmd)
         values.update({
-            "speed_cmd_rpm": 0.0 if final else self._ramp_speed(since_s), "dyno_mode": "idle" if final else "ramp_down",
+            "speed_cmd_rpm": seq.setpoint_rpm(self.now_s()) if ramp else 0.0,
+            "dyno_mode": "ramp_down" if ramp else "idle",
             "torque_cmd_nm": 0.0, "eds_mode": "idle",
             "bat_max_discharge_cmd_a": 0.0, "bat_max_charge_cmd_a": 0.0,
-            "bat_mode": "idle" if final else "run",
+            "bat_mode": "run" if ramp else "idle",
+            "emergency_stop": "stop" if seq.estopped else "clear",
         })
-        if not final and "ramp_down" not in self.profile.states("dyno_mode"):
+        if ramp and "ramp_down" not in self.profile.states("dyno_mode"):
             values["dyno_mode"] = "run"  # no ramp-down state: the device follows our ramped set-point
         return values
 

@@ -14,8 +14,17 @@ safe_stop:
   max_duration_s: 10.0             # and at most this long
   max_hold_s: 1.0                  # real time: while the control loop stalls, the last commands
                                    # are held this long at most, then the safe state
+  follow_tolerance_rpm: 150        # measured speed above the ramp by more than this ...
+  follow_time_s: 0.3               # ... for this long: emergency stop (docs/safety.md)
+  torque_tolerance_nm: 100         # |torque| still above this follow_time_s after the stop: e-stop
+  current_tolerance_a: 30          # |DC current| still above this follow_time_s after the stop: e-stop
 
 commands:
+  EStop:                             # emergency stop of every device (docs/safety.md)
+    alive_counter: EStop_AliveCounter
+    checksum: EStop_Checksum
+    signals:
+      emergency_stop: {signal: EStop_Request, values: {clear: 0, stop: 1}}
   DynoCmd:
     alive_counter: DynoCmd_AliveCounter
     checksum: {signal: DynoCmd_Checksum, algorithm: crc8_sae_j1850}

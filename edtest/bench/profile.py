@@ -74,6 +74,7 @@ LOGICAL_SIGNALS: dict[str, Logical] = {s.name: s for s in (
     _L("bat_max_discharge_cmd_a", "command", "A", True),
     _L("bat_max_charge_cmd_a", "command", "A", True),
     _L("bat_mode", "command", "", False, ("idle", "run")),
+    _L("emergency_stop", "command", "", False, ("clear", "stop")),
     _L("speed_rpm", "feedback", "rpm", True),
     _L("torque_nm", "feedback", "Nm", True),
     _L("dc_voltage_v", "feedback", "V", True),
@@ -140,10 +141,14 @@ class MessageSpec(_Model):
 
 
 class SafeStopSpec(_Model):
-    dyno_ramp_rate_rpm_per_s: float = Field(default=1000.0, gt=0)
-    min_duration_s: float = Field(default=0.1, ge=0)
-    max_duration_s: float = Field(default=10.0, gt=0)
-    max_hold_s: float = Field(default=1.0, gt=0)
+    dyno_ramp_rate_rpm_per_s: float = Field(default=1000.0, gt=0, le=20_000)
+    min_duration_s: float = Field(default=0.1, ge=0, le=10)
+    max_duration_s: float = Field(default=10.0, gt=0, le=120)
+    max_hold_s: float = Field(default=1.0, gt=0, le=10)
+    follow_tolerance_rpm: float = Field(default=150.0, gt=0, le=2_000)
+    follow_time_s: float = Field(default=0.3, gt=0, le=5)
+    torque_tolerance_nm: float = Field(default=100.0, gt=0, le=5_000)
+    current_tolerance_a: float = Field(default=30.0, gt=0, le=1_000)
 
 
 class ProfileSpec(_Model):
@@ -166,6 +171,10 @@ class SafeStop:
     min_duration_s: float
     max_duration_s: float
     max_hold_s: float  # real time: a control-loop stall is bridged at most this long
+    follow_tolerance_rpm: float = 150.0  # measured speed may lag the ramp by this much ...
+    follow_time_s: float = 0.3  # ... for this long, before the emergency stop
+    torque_tolerance_nm: float = 100.0  # residual torque after follow_time_s
+    current_tolerance_a: float = 30.0  # residual DC current after follow_time_s
 
 
 @dataclass(frozen=True)
@@ -287,7 +296,8 @@ class _Binder:
             commands=tuple(codecs["commands"]), feedback=tuple(codecs["feedback"]),
             feedback_timeout_s=timeout, log_format=spec.log_format, bitrate=spec.bitrate,
             safe_stop=SafeStop(ss.dyno_ramp_rate_rpm_per_s, ss.min_duration_s, ss.max_duration_s,
-                               ss.max_hold_s),
+                               ss.max_hold_s, ss.follow_tolerance_rpm, ss.follow_time_s,
+                               ss.torque_tolerance_nm, ss.current_tolerance_a),
         )
 
     def message(self, msg: Any, ms: MessageSpec, direction: str, at: tuple,

@@ -1,7 +1,8 @@
 """The limit monitor: one check of the newest measurement against the plan's limits.
 
 Checked in this order, the first violation wins: a device fault bit (the fault kind decides the
-stop code), feedback older than the timeout, over-speed, over-torque (magnitude), over-current
+stop code), a non-finite measurement (NaN or infinity is a fault, never "inside the limit"),
+feedback older than the timeout, over-speed, over-torque (magnitude), over-current
 (magnitude, discharge or charge), DC under-voltage, winding and inverter over-temperature.
 ``monitor_step`` is scalar code shared by the compiled and the Python loops and returns
 (code, measured value, limit); ``stop_message`` turns that into the one line the record keeps.
@@ -10,6 +11,8 @@ stop code), feedback older than the timeout, over-speed, over-torque (magnitude)
 from __future__ import annotations
 
 import numpy as np
+import math
+
 from numba.extending import register_jitable
 
 from edtest.bench.base import (
@@ -45,6 +48,16 @@ STOP_FAULT = int(StopCode.FAULT)
 STOP_TIMEOUT = int(StopCode.COMM_TIMEOUT)
 STOP_ALIVE = int(StopCode.ALIVE_COUNTER)
 STOP_CHECKSUM = int(StopCode.CHECKSUM)
+STOP_NON_FINITE = int(StopCode.NON_FINITE)
+
+#: The measurements the monitor judges, in its order (index, name and unit for the message).
+_JUDGED = ((MEAS_FEEDBACK_AGE_S, "feedback age", "s"), (MEAS_SPEED_RPM, "speed", "rpm"),
+           (MEAS_TORQUE_NM, "torque", "N*m"), (MEAS_DC_CURRENT_A, "DC current", "A"),
+           (MEAS_DC_VOLTAGE_V, "DC voltage", "V"), (MEAS_WINDING_TEMP_C, "winding temperature",
+                                                   "degC"),
+           (MEAS_INVERTER_TEMP_C, "inverter temperature", "degC"))
+_JUDGED_INDEX = (MEAS_FEEDBACK_AGE_S, MEAS_SPEED_RPM, MEAS_TORQUE_NM, MEAS_DC_CURRENT_A,
+                 MEAS_DC_VOLTAGE_V, MEAS_WINDING_TEMP_C, MEAS_INVERTER_TEMP_C)
 
 
 def limit_vector(limits: Limits) -> np.ndarray:
@@ -63,6 +76,8 @@ def limit_vector(limits: Limits) -> np.ndarray:
 @register_jitable
 def monitor_step(meas: np.ndarray, lim: np.ndarray) -> tuple[int, float, float]:
     """Check one measurement vector; returns (stop code, measured value, limit), code 0 if fine."""
+    if not math.isfinite(meas[MEAS_FAULT_BITS]):
+        return STOP_NON_FINITE, float(MEAS_FAULT_BITS), meas[MEAS_FAULT_BITS]
     faults = int(meas[MEAS_FAULT_BITS])
     if faults != 0:
         if faults & FAULT_COMM_TIMEOUT:
@@ -72,6 +87,9 @@ def monitor_step(meas: np.ndarray, lim: np.ndarray) -> tuple[int, float, float]:
         if faults & FAULT_CHECKSUM:
             return STOP_CHECKSUM, float(faults), 0.0
         return STOP_FAULT, float(faults), 0.0
+    for index in _JUDGED_INDEX:
+        if not math.isfinite(meas[index]):
+            return STOP_NON_FINITE, float(index), meas[index]
     if meas[MEAS_FEEDBACK_AGE_S] > lim[L_FEEDBACK_TIMEOUT_S]:
         return STOP_TIMEOUT, meas[MEAS_FEEDBACK_AGE_S], lim[L_FEEDBACK_TIMEOUT_S]
     if abs(meas[MEAS_SPEED_RPM]) > lim[L_MAX_SPEED_RPM]:
@@ -118,6 +136,10 @@ def stop_message(code: int, value: float, limit: float, time_s: float) -> str:
                                        StopCode.LIMIT_SPEED) else value
         digits = 3 if unit == "s" else 1
         return f"{text}: {shown:.{digits}f} {unit} {op} {limit:.{digits}f} {unit} {where}"
+    if stop is StopCode.NON_FINITE:
+        names = {i: (n, u) for i, n, u in _JUDGED}
+        name, unit = names.get(int(value), ("fault bits", ""))
+        return f"{text}: {name} = {limit!r} {unit} {where}".replace("  ", " ")
     if stop in (StopCode.FAULT, StopCode.ALIVE_COUNTER, StopCode.CHECKSUM):
         return f"{text}: fault bits 0x{int(value):02x} {where}"
     return f"{text} {where}"

@@ -12,7 +12,7 @@ may be followed with a time tolerance of +/- ``window_s`` and a speed tolerance 
 
 computed with a sliding max/min over ``2 * round(window_s / dt_s) + 1`` samples (at the ends of
 the record the window holds only the recorded samples). A sample is inside when
-``lower <= measured <= upper``. An *excursion* is a run of consecutive samples outside the band;
+``lower <= measured <= upper`` (a NaN sample never is). An *excursion* is a run of consecutive samples outside the band;
 its duration is the number of samples times ``dt_s``.
 
 The clip at 0 is where the band is drawn (a vehicle does not reverse on the cycle); the judgement
@@ -252,6 +252,7 @@ def band_following(
     # unclipped lower edge: the same judgement for speeds >= 0, noise below 0 is not an excursion
     lower, upper = tolerance_band(trace_kmh, dt_s, band_kmh, window_s, clip_at_zero=False)
     beyond = np.maximum(measured_kmh - upper, lower - measured_kmh)  # > 0 outside
+    beyond = np.where(np.isfinite(beyond), beyond, np.inf)  # NaN is never inside the band
     outside = beyond > 0.0
     starts, stops = runs(outside)
     if starts.size:

@@ -83,7 +83,9 @@ def describe(err: dict[str, Any], allowed: Sequence[str] | None) -> str:
     if kind in bounds:
         op, key = bounds[kind]
         return f"expected a number {op}{_num(ctx.get(key))}, got {got}"
-    if kind in ("float_type", "float_parsing", "finite_number"):
+    if kind == "finite_number":
+        return f"expected a finite number, got {got}"
+    if kind in ("float_type", "float_parsing"):
         return f"expected a number, got {got}"
     if kind in ("int_type", "int_parsing", "int_from_float"):
         return f"expected a whole number, got {got}"

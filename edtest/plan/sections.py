@@ -10,9 +10,10 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 from edtest.constants import G_STANDARD_MPS2
+from edtest.plan.ranges import check_plausible
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
@@ -23,9 +24,15 @@ Name = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_.\-]*$", max_length=6
 
 
 class Section(BaseModel):
-    """Base of every plan section: strict types, unknown keys are errors."""
+    """Base of every plan section: strict types, unknown keys are errors, every number finite
+    and inside its key's plausible range (:mod:`edtest.plan.ranges`)."""
 
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _plausible(cls, value: object, info: ValidationInfo) -> object:
+        return check_plausible(info.field_name or "", value)
 
 
 def _increasing(values: list[float], what: str) -> None:
@@ -247,6 +254,8 @@ class LimitsModel(Section):
     max_winding_temp_c: float
     max_inverter_temp_c: float
     feedback_timeout_s: Positive
+    standstill_rpm: Annotated[float, Field(gt=0, le=200)] = Field(
+        default=20.0, description="the safe stop ends at |measured speed| <= this, rpm")
 
 
 class TorqueStepModel(Section):

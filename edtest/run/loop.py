@@ -110,6 +110,12 @@ class LoopResult:
     wall_s: float
 
 
+def _interrupted(interrupt: KeyboardInterrupt, t_s: float) -> str:
+    """The stop line of a run stopped by a signal: which one (SIGINT, SIGTERM, SIGHUP)."""
+    name = getattr(interrupt, "name", "SIGINT")
+    return f"interrupted by the operator ({name}) at t = {t_s:.2f} s"
+
+
 def _eta_s(soc0: float, soc: float, elapsed_s: float, sim_s: float, done_cycles: float,
            term: Termination) -> float:
     """Wall time still needed, from the SOC rate and the cycle/time limits (NaN if unknown)."""
@@ -206,11 +212,15 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
                 t_chunk = time.perf_counter()
                 try:
                     steps, code = bench.run_block(ext[k0:], n, control, out)
-                except KeyboardInterrupt:
+                except KeyboardInterrupt as interrupt:
                     steps, code = control.step - before, int(StopCode.INTERRUPTED)
+                    message = _interrupted(interrupt, max(control.step - 1, 0) * dt)
                 except BenchError as error:
                     steps, code = control.step - before, int(StopCode.ERROR)
                     message = f"{STOP_TEXT[StopCode.ERROR]}: {error}"
+                except Exception as error:  # noqa: BLE001 - any bug: keep the rows, stop safely
+                    steps, code = control.step - before, int(StopCode.ERROR)
+                    message = f"{STOP_TEXT[StopCode.ERROR]}: {type(error).__name__}: {error}"
                 rec.commit(steps)
                 k0 += steps
                 wall_per_step = (time.perf_counter() - t_chunk) / max(steps, 1)
@@ -232,9 +242,10 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
             faster_than_real_time = wall_per_step < 0.1 * dt  # measured: the bench waits on no one
             _size_for_rest(rec, n_cycle, cycle, soc0, control.soc, termination,
                            populate_pages=faster_than_real_time)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as interrupt:
         code = int(StopCode.INTERRUPTED)
         rec.n = min(control.step - step0, rec.capacity)  # every row written counted a step
+        message = _interrupted(interrupt, max(control.step - 1, 0) * dt)
     stop_time = max(control.step - 1, 0) * dt
     if int(control.state[CS_STOP_CODE]) == code and code != 0 and not message:
         message = stop_message(code, stop_value, stop_limit, stop_time)

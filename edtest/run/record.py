@@ -34,6 +34,7 @@ class StopCode(enum.IntEnum):
     COMM_TIMEOUT = 21  # feedback missing for longer than the timeout
     ALIVE_COUNTER = 22  # an alive counter stopped or jumped
     CHECKSUM = 23  # a frame with a bad checksum
+    NON_FINITE = 24  # a measurement is NaN or infinite: no limit can judge it
     INTERRUPTED = 30  # Ctrl-C
     ERROR = 31  # an unexpected error in the loop
 
@@ -58,6 +59,7 @@ STOP_TEXT: dict[StopCode, str] = {
     StopCode.COMM_TIMEOUT: "feedback lost (timeout)",
     StopCode.ALIVE_COUNTER: "alive counter stopped or jumped",
     StopCode.CHECKSUM: "bad checksum",
+    StopCode.NON_FINITE: "non-finite measurement",
     StopCode.INTERRUPTED: "interrupted by the operator (Ctrl-C)",
     StopCode.ERROR: "error in the run loop",
 }

@@ -109,7 +109,15 @@ def run_torque_step(setup: TestSetup, bench: Bench) -> tuple[dict[str, np.ndarra
     block, first, last = torque_step_block(setup)
     pad = np.concatenate([block, np.repeat(block[-1:], 4, axis=0)])
     out = np.zeros((block.shape[0], N_CHANNELS), dtype=np.float64)
-    steps, code = bench.run_block(pad, block.shape[0], control, out)
+    message = ""
+    try:
+        steps, code = bench.run_block(pad, block.shape[0], control, out)
+    except KeyboardInterrupt as interrupt:  # Ctrl-C, SIGTERM, SIGHUP: the record is kept
+        steps, code = control.step, int(StopCode.INTERRUPTED)
+        message = f"interrupted by the operator ({getattr(interrupt, 'name', 'SIGINT')})"
+    except Exception as error:  # noqa: BLE001 - a failed CAN write, a bug: stop safely, keep it
+        steps, code = control.step, int(StopCode.ERROR)
+        message = f"error in the run loop: {type(error).__name__}: {error}"
     window = out[first:min(last, steps)]
     extras = {
         "time_s": window[:, COL_TIME_S] - window[0, COL_TIME_S] if len(window) else np.zeros(0),
@@ -119,7 +127,8 @@ def run_torque_step(setup: TestSetup, bench: Bench) -> tuple[dict[str, np.ndarra
     }
     if code != 0:
         t = (steps - 1) * setup.control.dt_s
-        return extras, StopReason(StopCode(code), f"torque step: {StopCode(code).name} at "
+        what = message or StopCode(code).name
+        return extras, StopReason(StopCode(code), f"torque step: {what} at "
                                   f"t = {t:.2f} s (torque {control.meas[MEAS_TORQUE_NM]:.1f} N*m)",
                                   t, 0)
     return extras, None
@@ -131,6 +140,9 @@ def _with_bench_fault(stop: StopReason, extras: dict[str, Any]) -> StopReason:
     fault = extras.get("bench_fault")
     if fault and stop.code.name == fault.get("code"):
         stop = replace(stop, message=f"{stop.message}: {fault['message']}")
+    escalation = (extras.get("safe_stop") or {}).get("escalation")
+    if escalation:  # the safe stop itself failed: the record says so in its stop line
+        stop = replace(stop, message=f"{stop.message}; {escalation}; emergency stop")
     return stop
 
 

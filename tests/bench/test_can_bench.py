@@ -100,7 +100,9 @@ def test_frozen_alive_counter_stops_and_the_safe_state_is_sent(tmp_path: Path) -
         bench.safe_stop("test")
         frames = bench.last_frames()
     assert speed_at_stop > 350.0
-    assert abs(bench.emulator.meas[MEAS_SPEED_RPM]) < 10.0  # ramped down at 1000 rpm/s
+    # ramped down at 1000 rpm/s until the measured speed is at the standstill threshold
+    assert abs(bench.emulator.meas[MEAS_SPEED_RPM]) <= SETUP.limits.standstill_rpm
+    assert bench.extras()["safe_stop"]["outcome"] == "standstill"
     last = {f["name"]: f["signals"] for f in frames if f["dir"] == "tx"}
     assert last["EdsCmd"]["EdsCmd_TorqueSetpoint"] == 0.0 and last["EdsCmd"]["EdsCmd_Mode"] == "Standby"
     assert last["DynoCmd"]["DynoCmd_Mode"] == "Off" and last["BsimCmd"]["BsimCmd_Mode"] == "Off"
@@ -160,7 +162,7 @@ def test_feedback_stopping_mid_run_real_time_stops_within_the_timeout(tmp_path: 
 
 # --- logs --------------------------------------------------------------------------------------
 @pytest.mark.parametrize("profile,suffix,ids", [
-    (None, ".blf", {0x100, 0x110, 0x120, 0x121, 0x200, 0x210, 0x211, 0x212, 0x220}),
+    (None, ".blf", {0x080, 0x100, 0x110, 0x120, 0x121, 0x200, 0x210, 0x211, 0x212, 0x220}),
     (LAB_PROFILE, ".asc", {0x18FF0010, 0x18FF0011, 0x18FF0012, 0x18FF0110, 0x18FF0111, 0x18FF0112}),
 ])
 def test_every_frame_goes_to_the_can_log(tmp_path: Path, profile, suffix: str, ids: set[int]) -> None:

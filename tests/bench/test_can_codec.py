@@ -14,6 +14,7 @@ PROFILE = load_profile()
 # Logical values per message: a typical operating point and the range ends, each exactly
 # representable at the DBC's resolution (0.1 rpm, 0.1 N*m, 0.1 V, 0.1 A, 0.1 mOhm, 0.1 degC).
 CASES = {
+    "EStop": [{"emergency_stop": "clear"}, {"emergency_stop": "stop"}],
     "DynoCmd": [
         {"speed_cmd_rpm": 1523.7, "dyno_ramp_rate_rpm_per_s": 1000.0, "dyno_mode": "run"},
         {"speed_cmd_rpm": -20000.0, "dyno_ramp_rate_rpm_per_s": 0.0, "dyno_mode": "ramp_down"},

@@ -79,9 +79,9 @@ def test_quick_plan_virtual_record_keeps_its_can_traffic(quick_runs: dict) -> No
     assert log.suffix == ".blf" and log.is_file()
     frames = can.BLFReader(log)
     first = next(iter(frames))
-    assert first.arbitration_id == 0x100 and not first.is_rx  # DynoCmd of the first step
-    # each control step: 4 commands out, 5 feedback messages back
-    steps = extras["can_frames"]["tx"] // 4
+    assert first.arbitration_id == 0x080 and not first.is_rx  # EStop (clear) of the first step
+    # each control step: 5 commands out (EStop, DynoCmd, EdsCmd, BsimCmd, BsimLimits), 5 back
+    steps = extras["can_frames"]["tx"] // 5
     assert extras["can_frames"]["rx"] == 5 * steps and steps >= record.n_steps
     assert extras["bench_mode"] == "lock-step" and "loop_lateness_s" not in extras
 

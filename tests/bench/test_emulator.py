@@ -22,6 +22,7 @@ PROFILE = load_profile()
 SETUP = TestSetup()
 COMMANDS = {
     "DynoCmd": {"speed_cmd_rpm": 500.0, "dyno_ramp_rate_rpm_per_s": 1000.0, "dyno_mode": "run"},
+    "EStop": {"emergency_stop": "clear"},
     "EdsCmd": {"torque_cmd_nm": 200.0, "eds_mode": "run"},
     "BsimCmd": {"bat_voltage_cmd_v": 672.0, "bat_resistance_cmd_ohm": 0.06, "bat_mode": "run"},
     "BsimLimits": {"bat_max_discharge_cmd_a": 600.0, "bat_max_charge_cmd_a": 400.0},
@@ -80,7 +81,8 @@ def test_one_tick_per_complete_command_set() -> None:
 @pytest.mark.parametrize("corrupt,skip,faults", [
     ("EdsCmd", False, {"eds": "EdsCmd: bad checksum"}),
     (None, True, {"dyno": "DynoCmd: alive counter 0 -> 2", "eds": "EdsCmd: alive counter 0 -> 2",
-                  "bat": "BsimCmd: alive counter 0 -> 2"}),
+                  "bat": "BsimCmd: alive counter 0 -> 2",
+                  "estop": "EStop: alive counter 0 -> 2"}),  # a bad e-stop frame trips the chain
 ])
 def test_the_devices_check_the_command_frames(corrupt, skip, faults) -> None:
     ctl = Controller()

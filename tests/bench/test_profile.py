@@ -44,9 +44,9 @@ def _line_of(path: Path, needle: str) -> int:
 
 def test_default_profile_binds_every_message() -> None:
     p = load_profile()
-    assert [c.name for c in p.commands] == ["DynoCmd", "EdsCmd", "BsimCmd", "BsimLimits"]
+    assert [c.name for c in p.commands] == ["EStop", "DynoCmd", "EdsCmd", "BsimCmd", "BsimLimits"]
     assert [c.name for c in p.feedback] == ["DynoFb", "EdsFb", "EdsDcLink", "EdsTemp", "BsimFb"]
-    assert [c.frame_id for c in p.commands] == [0x100, 0x110, 0x120, 0x121]
+    assert [c.frame_id for c in p.commands] == [0x080, 0x100, 0x110, 0x120, 0x121]
     assert all(c.cycle_time_s == pytest.approx(0.010) for c in p.commands + p.feedback)
     assert all(c.alive_modulo == 16 and c.checksum_algorithm == "crc8_sae_j1850"
                for c in p.commands + p.feedback)

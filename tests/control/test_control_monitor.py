@@ -73,3 +73,29 @@ def test_stop_messages_carry_value_and_limit():
     assert (stop_message(int(StopCode.COMM_TIMEOUT), 0.15, 0.1, 2.0)
             == "feedback lost (timeout): 0.150 s > 0.100 s at t = 2.00 s")
     assert stop_message(int(StopCode.FAULT), 1.0, 0.0, 3.0) == "device fault: fault bits 0x01 at t = 3.00 s"
+
+
+# --- a non-finite measurement is a fault (a stop), never "inside the limit" (issue 9) ----
+@pytest.mark.parametrize("col,name", [
+    (MEAS_SPEED_RPM, "speed"), (MEAS_TORQUE_NM, "torque"), (MEAS_DC_CURRENT_A, "DC current"),
+    (MEAS_DC_VOLTAGE_V, "DC voltage"), (MEAS_WINDING_TEMP_C, "winding temperature"),
+    (MEAS_INVERTER_TEMP_C, "inverter temperature"), (MEAS_FEEDBACK_AGE_S, "feedback age"),
+    (MEAS_FAULT_BITS, "fault bits"),
+])
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf")])
+def test_non_finite_measurement_stops(col: int, name: str, bad: float) -> None:
+    m = healthy()
+    assert monitor_step(m, LIM)[0] == 0
+    m[col] = bad
+    code, value, limit = monitor_step(m, LIM)
+    assert StopCode(code) is StopCode.NON_FINITE
+    text = stop_message(code, value, limit, 46.0)
+    assert text.startswith(f"non-finite measurement: {name} = ") and text.endswith("at t = 46.00 s")
+
+
+def test_nan_limit_would_never_trip_so_plans_refuse_it() -> None:
+    """Why plans refuse NaN limits: with a NaN limit every comparison is False."""
+    lim = limit_vector(Limits(max_winding_temp_c=float("nan")))
+    m = healthy()
+    m[MEAS_WINDING_TEMP_C] = 200.0
+    assert monitor_step(m, lim)[0] == 0  # the monitor cannot judge it: the plan must refuse it
