@@ -219,7 +219,7 @@ def _mark_aborted(run: PlanRun, interrupt: BaseException, phase: str) -> None:
     """A run whose session was interrupted after the bench run is ABORTED: its stop says so."""
     from dataclasses import replace
 
-    from edtest.run.record import StopCode
+    from edtest.record import StopCode
 
     stop = run.record.stop
     if not stop.aborted:

@@ -20,10 +20,10 @@ import can
 import numpy as np
 import pytest
 
-from edtest.bench.base import CMD_ENABLE, CMD_SPEED_RPM
+from edtest.vectors import CMD_ENABLE, CMD_SPEED_RPM
 from edtest.bench.factory import open_virtual_bench
 from edtest.bench.profile import load_profile
-from edtest.emulator import prepared_command
+from edtest.bench.emulator import prepared_command
 from edtest.params import TestSetup
 
 ROOT = Path(__file__).resolve().parents[1]

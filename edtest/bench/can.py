@@ -41,7 +41,8 @@ import can
 import numpy as np
 
 from edtest import interrupts
-from edtest.bench.base import (
+from edtest.bench.base import Bench, BenchIdentity
+from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
     CMD_BAT_RESISTANCE_OHM,
@@ -50,8 +51,6 @@ from edtest.bench.base import (
     CMD_SPEED_RPM,
     CMD_TORQUE_NM,
     FAULT_COMM_TIMEOUT,
-    Bench,
-    BenchIdentity,
     new_command,
 )
 from edtest.bench.pacing import Pacer

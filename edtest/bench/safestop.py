@@ -43,7 +43,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from edtest.bench.base import MEAS_DC_CURRENT_A, MEAS_FEEDBACK_AGE_S, MEAS_SPEED_RPM, MEAS_TORQUE_NM
+from edtest.vectors import MEAS_DC_CURRENT_A, MEAS_FEEDBACK_AGE_S, MEAS_SPEED_RPM, MEAS_TORQUE_NM
 
 Phase = Literal["ramp", "idle", "estop", "done"]
 

@@ -14,13 +14,13 @@ import can
 import numpy as np
 import pytest
 
-from edtest.bench.base import CMD_ENABLE, CMD_SPEED_RPM, CMD_TORQUE_NM, MEAS_SPEED_RPM
+from edtest.vectors import CMD_ENABLE, CMD_SPEED_RPM, CMD_TORQUE_NM, MEAS_SPEED_RPM
 from edtest.bench.factory import open_virtual_bench
 from edtest.bench.profile import load_profile
 from edtest.bench.safestop import SafeStopSequence, StopRules
-from edtest.emulator import Injection, prepared_command
+from edtest.bench.emulator import Injection, prepared_command
 from edtest.params import TestSetup
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 from edtest.run.runner import run_test
 
 SETUP = TestSetup()
