@@ -15,6 +15,7 @@ from edtest.report import setup_tables as st
 from edtest.report.plotstyle import FigureSpec
 from edtest.report.formatting import fmt_num
 from edtest.report.results import metric_groups, metric_row, table2_rows, verdict_rows
+from edtest.report.safety import safe_stop_rows
 from edtest.record import RunRecord
 
 #: Metrics shown again on page one, when present.
@@ -113,6 +114,7 @@ def run_context(
         "verdict_cls": verdict.replace(" ", "-"),
         "checks": {"total": len(results), "passed": n_pass, "failed": len(results) - n_pass},
         "stop": idn.stop_info(record),
+        "safe_stop_rows": safe_stop_rows(record),
         "key_rows": [metric_row(k, metrics[k]) for k in KEY_METRICS if k in metrics],
         "vehicle_rows": st.vehicle_table(setup),
         "regen_rows": st.regen_table(setup),

@@ -38,6 +38,7 @@ from edtest.report.figures import RunPlots
 from edtest.report.plotstyle import FigureSpec
 from edtest.report.formatting import safe_filename
 from edtest.report.render import render_html, render_pdf
+from edtest.report.safety import safety_record
 from edtest.report.summary import build_summary, write_summary
 from edtest.record import RunRecord
 
@@ -183,7 +184,8 @@ def write_run_folder(
             metrics=metrics, road_test=ctx["table2_rows"], setup=record.setup,
             timing=ctx["timing"], can_log=can_logs[0] if can_logs else None,
             files=_final_files(folder, files),
-            extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures]}},
+            extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures]},
+                   "safety": safety_record(record)},
         )
         write_summary(summary, folder / "summary.json")
     return folder

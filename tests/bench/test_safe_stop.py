@@ -143,15 +143,21 @@ def test_safe_stop_from_speed_ramps_from_the_measured_speed(tmp_path: Path) -> N
     assert_safe_state(_last_command_frames(log))
 
 
-def test_runaway_dynamometer_is_emergency_stopped(tmp_path: Path) -> None:
-    """The issue's case: over-speed trips, the dyno keeps accelerating; edtest must escalate and
-    must leave the shaft at standstill (before: switched Off at 3,653 rpm, 2,974 rpm at close)."""
+@pytest.fixture(scope="module")
+def runaway(tmp_path_factory: pytest.TempPathFactory):
+    """A run whose dynamometer runs away at t = 20 s (2000 rpm/s, deaf to its commands)."""
     setup = replace(SETUP, termination=replace(SETUP.termination, max_cycles=1))
-    bench = open_virtual_bench(setup, log_dir=tmp_path,
+    bench = open_virtual_bench(setup, log_dir=tmp_path_factory.mktemp("runaway"),
                                injections=[Injection("runaway", 20.0, "dyno", value=2000.0)])
     with bench:
         record = run_test(setup, bench)
-        emulator = bench.emulator
+    return setup, record, bench.emulator
+
+
+def test_runaway_dynamometer_is_emergency_stopped(runaway) -> None:
+    """The issue's case: over-speed trips, the dyno keeps accelerating; edtest must escalate and
+    must leave the shaft at standstill (before: switched Off at 3,653 rpm, 2,974 rpm at close)."""
+    setup, record, emulator = runaway
     assert record.stop.code is StopCode.LIMIT_SPEED
     assert "over-speed limit" in record.stop.message
     assert "dynamometer did not follow the safe-stop ramp: " in record.stop.message
@@ -165,3 +171,24 @@ def test_runaway_dynamometer_is_emergency_stopped(tmp_path: Path) -> None:
     last = _last_command_frames(Path(record.extras["can_log"]))
     assert last["EStop"]["EStop_Request"] in ("EmergencyStop", 1)
     assert_safe_state(last)
+
+
+def test_report_and_summary_keep_the_safe_stop(tmp_path: Path, runaway) -> None:
+    """summary.json and the report carry the sequence, the last frames (docs/can.md)."""
+    import json
+
+    from edtest.metrics.core import compute_metrics
+    from edtest.report import write_run_folder
+
+    record = runaway[1]
+    folder = write_run_folder(record, compute_metrics(record), [], plan_path=None,
+                              out_root=tmp_path / "reports", name="run", pdf=False)
+    doc = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+    ss = doc["safety"]["safe_stop"]
+    assert ss["outcome"] == "emergency stop" and ss["ramp_from_rpm"] > 3600.0
+    assert ss["columns"][3] == "meas_speed_rpm" and len(ss["samples"]) > 10
+    assert len(doc["safety"]["last_frames"]) == 40
+    assert doc["safety"]["last_frames"][-1]["signals"]
+    html = (folder / "report.html").read_text(encoding="utf-8")
+    assert "Safe stop" in html and "dynamometer did not follow the safe-stop ramp" in html
+
