@@ -47,10 +47,13 @@ def _demand(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from edtest.session import BenchOptions, run_plan_file
+    from edtest.session import BenchOptions, option_errors, run_plan_file
 
     bench = BenchOptions(args.bench, None if args.bench_profile is None else Path(args.bench_profile),
                          True if args.realtime else None)
+    problems = option_errors(bench, Path(args.report_dir))
+    if problems:
+        raise InputError("; ".join(problems))
     outcome = run_plan_file(Path(args.plan), bench=bench, report_dir=Path(args.report_dir),
                             pdf=not args.no_pdf, progress_stream=sys.stderr)
     print(outcome.summary_text())

@@ -174,3 +174,49 @@ def run_folder_writing(folder: Path | str, what: str = "the run folder") -> Iter
             pass
         raise
     mark_complete(folder)
+
+
+def writable_dir_problem(folder: Path | str) -> str | None:
+    """Why run folders cannot be written under ``folder`` (None: they can). Creates ``folder``
+    (and its parents) if missing, and writes and removes one small probe file in it."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        return f"{folder} exists and is not a folder"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        return f"{folder} cannot be created ({error.strerror or error})"
+    probe = temporary_name(folder / "write-probe.tmp")
+    try:
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as error:
+        return f"{folder} is not writable ({error.strerror or error})"
+    return None
+
+
+def regular_file_problem(path: Path | str, max_bytes: int | None = None) -> str | None:
+    """Why ``path`` is not an input file edtest reads (None: it is one): missing, not a regular
+    file (a FIFO, a device such as ``/proc/kmsg``, a folder — reading those can hang), or larger
+    than ``max_bytes``."""
+    import stat
+
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return "not found"
+    except OSError as error:
+        return f"cannot be read ({error.strerror or error})"
+    if not stat.S_ISREG(st.st_mode):
+        kind = ("a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode)
+                else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+                else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+        return f"is {kind}, not a regular file"
+    if max_bytes is not None and st.st_size > max_bytes:
+        return (f"is {st.st_size / 1e6:.1f} MB; the limit for this file is "
+                f"{max_bytes / 1e6:g} MB")
+    top = Path(path).resolve().parts[1:2]
+    if top and top[0] in ("proc", "sys", "dev"):  # kernel files look regular and can block
+        return f"is a /{top[0]} file, not a regular file"
+    return None
+

@@ -48,6 +48,7 @@ from edtest.session import (
     PlanRun,
     ProgressLine,
     execute_plan,
+    option_errors,
     summary_lines,
     write_comparison_report,
 )
@@ -68,7 +69,7 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                          "DBC (default: the shipped edtest_bench.dbc profile)")
     group.addoption("--realtime", action="store_true",
                     help="--bench virtual: pace on the wall clock instead of lock-step")
-    group.addoption("--report-dir", default="reports", metavar="DIR",
+    group.addoption("--report-dir", default=None, metavar="DIR",
                     help="where each run's report folder goes (default: reports)")
     group.addoption("--no-report", action="store_true", help="do not write report folders")
     group.addoption("--no-pdf", action="store_true", help="write the HTML report only (faster)")
@@ -110,6 +111,10 @@ def pytest_configure(config: pytest.Config) -> None:
             load_profile(base / profile)
         except (EdtestError, OSError) as error:
             errors.append(str(error))
+    if wanted:
+        report_dir = config.getoption("report_dir")
+        errors += option_errors(_bench_options(config), _report_root(config),
+                                report_dir_given=report_dir is not None)
     if errors:
         raise pytest.UsageError("\n".join(errors))
     config.stash[_PLANS] = plans
@@ -219,7 +224,7 @@ def get_run(config: pytest.Config, plan: Any, system: str | None) -> PlanRun:
 def _report_root(config: pytest.Config) -> Path | None:
     if config.getoption("no_report"):
         return None
-    return Path(config.invocation_params.dir) / config.getoption("report_dir")
+    return Path(config.invocation_params.dir) / (config.getoption("report_dir") or "reports")
 
 
 def _execute(config: pytest.Config, plan: Any, system: str | None) -> PlanRun:

@@ -75,6 +75,24 @@ class BenchOptions:
     realtime: bool | None = None
 
 
+def option_errors(bench: BenchOptions, report_dir: Path | None, *,
+                  report_dir_given: bool = False) -> list[str]:
+    """Options that would be ignored or would lose the run's data at its end, checked before
+    anything runs (one line each): ``--realtime`` on the simulated bench, ``--report-dir`` with
+    ``--no-report``, a report folder that is a file, read-only or cannot be created."""
+    from edtest.fsutil import writable_dir_problem
+
+    errors = []
+    if bench.realtime and bench.spec.strip() == "sim":
+        errors.append("--realtime: applies to CAN benches (virtual, can0, <interface>:<channel>); "
+                      "--bench sim runs its compiled plant as fast as it can")
+    if report_dir is None and report_dir_given:
+        errors.append("--report-dir is ignored with --no-report: give one of them")
+    if report_dir is not None and (problem := writable_dir_problem(report_dir)):
+        errors.append(f"--report-dir: {problem}")
+    return errors
+
+
 def run_on_bench(bench: BenchOptions, setup: Any, *, meta: dict[str, Any],
                  progress: ProgressFn | None, log_dir: Path | None = None) -> Any:
     """Open the bench for ``setup`` and run the test on it; returns the RunRecord.
@@ -116,6 +134,7 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
     from edtest.metrics.core import compute_metrics
 
     run = PlanRun(plan, system, bench)
+    pdf = pdf and plan.report.pdf  # the plan's report: {pdf: false} as --no-pdf
     setup = plan.to_setup(system)
     try:
         run.record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
@@ -390,5 +409,5 @@ def run_plan_file(path: Path, *, bench: BenchOptions = BenchOptions(),
             progress.close()
     comparison = ""
     if plan.systems and report_dir is not None and all(r.record is not None for r in runs):
-        comparison = write_comparison_report(runs, report_dir, pdf)
+        comparison = write_comparison_report(runs, report_dir, pdf and plan.report.pdf)
     return SessionOutcome(runs, comparison)

@@ -36,6 +36,12 @@ class MarkedTree:
     key_lines: dict[PathKey, int] = field(default_factory=dict)
 
 
+#: Most characters of one YAML file (plan, vehicle file, bench profile), and most values it may
+#: expand to (an alias repeats its anchor: "billion laughs" stops here, not in a MemoryError).
+MAX_YAML_CHARS = 1_000_000
+MAX_YAML_VALUES = 200_000
+
+
 def compose(text: str) -> yaml.Node | None:
     """Parse YAML text to its node tree (None for an empty document).
 
@@ -44,6 +50,9 @@ def compose(text: str) -> yaml.Node | None:
     yaml.YAMLError
         The text is not valid YAML (callers turn it into their own error with the line).
     """
+    if len(text) > MAX_YAML_CHARS:
+        raise yaml.YAMLError(f"the file has {len(text):,} characters; the limit is "
+                             f"{MAX_YAML_CHARS:,}".replace(",", " "))
     return yaml.compose(text, Loader=MarkedLoader)
 
 
@@ -98,7 +107,14 @@ def build(
     constructor = MarkedLoader("")
     tree = MarkedTree(None)
 
+    count = [0]
+
     def walk(n: yaml.Node, path: PathKey) -> Any:
+        count[0] += 1
+        if count[0] > MAX_YAML_VALUES:
+            raise error(f"the YAML expands to more than {MAX_YAML_VALUES:,} values (aliases of "
+                        "anchors repeat their values); that is the limit".replace(",", " "),
+                        file=file, line=n.start_mark.line + 1)
         tree.value_lines[path] = n.start_mark.line + 1
         if isinstance(n, yaml.MappingNode):
             if merge_keys:

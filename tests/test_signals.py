@@ -156,7 +156,12 @@ def test_every_way_out_ends_in_the_safe_state(tmp_path: Path, phase: str, what: 
         folder = next(p for p in (tmp_path / "reports").iterdir() if p.is_dir()
                       and p.name != "can-logs")
         assert (folder / "INCOMPLETE.json").is_file()
-        assert not (folder / "signals.parquet").exists()
+        assert not [f for f in folder.rglob("*") if ".part-" in f.name]  # nothing half-written
+        if (folder / "signals.parquet").exists():  # finished by its worker: then it is whole
+            import pyarrow.parquet as pq
+
+            assert pq.read_metadata(folder / "signals.parquet").num_rows > 0
+        assert not (folder / "summary.json").exists()
         assert "NOT WRITTEN" in text
 
 

@@ -19,8 +19,10 @@ naming the bench, the interface and channel, and what to check.
 
 from __future__ import annotations
 
+import difflib
 import errno
 import logging
+import re
 import tempfile
 import uuid
 from datetime import datetime, timezone
@@ -62,13 +64,28 @@ def parse_bench_spec(spec: str) -> tuple[str, str]:
         raise BenchConnectionError("bench: empty --bench spec (expected sim, virtual, can0 or <interface>:<channel>)")
     interface, sep, channel = text.partition(":")
     if not sep:
-        return "socketcan", text
+        if _is_socketcan_name(text):
+            return "socketcan", text
+        close = difflib.get_close_matches(text, ["sim", "virtual", "can0", "vcan0"], n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise BenchConnectionError(
+            f"bench {spec}: not a bench{hint}; expected sim, virtual, a SocketCAN channel "
+            "(can0, vcan0, slcan0, or a CAN interface of this machine) or <interface>:<channel> "
+            f"with interface one of {', '.join(sorted(can.interfaces.VALID_INTERFACES))}")
     if interface not in can.interfaces.VALID_INTERFACES:
         known = ", ".join(sorted(can.interfaces.VALID_INTERFACES))
         raise BenchConnectionError(f"bench {spec}: python-can has no interface {interface!r} (known: {known})")
     if not channel:
         raise BenchConnectionError(f"bench {spec}: no channel after '{interface}:'")
     return interface, channel
+
+
+def _is_socketcan_name(name: str) -> bool:
+    """A bare ``--bench`` name is a SocketCAN channel when it is named like one (can0, vcan1,
+    slcan0) or this machine has a network interface of that name."""
+    if re.fullmatch(r"(v|sl|x)?can\d+", name):
+        return True
+    return "/" not in name and Path("/sys/class/net", name).exists()
 
 
 def open_bus(spec: str, *, bitrate: int | None = None) -> can.BusABC:

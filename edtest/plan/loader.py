@@ -20,6 +20,7 @@ from pydantic import ValidationError
 import edtest
 from edtest.checks.registry import CheckParams, check_types
 from edtest.errors import CycleError, InputError, PlanError
+from edtest.fsutil import regular_file_problem
 from edtest.params import BatteryParams, ConversionParams, EdsParams, VehicleParams
 from edtest.plan.crossrefs import cross_check
 from edtest.plan.messages import from_validation_error, raise_all, suggest
@@ -29,6 +30,8 @@ from edtest.plan.yamlfile import Marks, PathKey, dotted, merge, read_yaml
 
 #: Prefix of a file shipped inside the edtest package, e.g. ``package:data/eds/bus_pmsm_map.csv``.
 PACKAGE_PREFIX = "package:"
+#: Largest map or cycle file a plan may name, bytes.
+MAX_INPUT_BYTES = 50_000_000
 _VEHICLE_SECTIONS = ("vehicle", "conversion", "eds", "battery")
 
 
@@ -46,7 +49,12 @@ def _error(message: str, marks: Marks, path: PathKey, file: Path, *, key: bool =
 def resolve_file(value: str, written_in: str | Path) -> Path:
     """A path as written in a file: ``package:...`` inside edtest, else relative to that file."""
     if value.startswith(PACKAGE_PREFIX):
-        return Path(edtest.__file__).resolve().parent / value[len(PACKAGE_PREFIX):]
+        package = Path(edtest.__file__).resolve().parent
+        inside = (package / value[len(PACKAGE_PREFIX):]).resolve()
+        if package not in inside.parents:
+            raise ValueError(f"a {PACKAGE_PREFIX} path must stay inside the edtest package, got "
+                             f"{value!r}")
+        return inside
     path = Path(value).expanduser()
     return path if path.is_absolute() else (Path(written_in).resolve().parent / path)
 
@@ -69,10 +77,15 @@ def _resolve_in_place(data: dict[str, Any], marks: Marks, path: PathKey, what: s
         return  # absent or of the wrong type: the schema reports it
     written = parent[path[-1]]
     file, _ = _where(marks, path, plan)
-    resolved = resolve_file(written, file)
-    if not resolved.is_file():
-        errors.append(_error(f"{what} not found: {written!r} (looked for {resolved})", marks,
-                             path, plan))
+    try:
+        resolved = resolve_file(written, file)
+    except ValueError as error:
+        errors.append(_error(str(error), marks, path, plan))
+        return
+    problem = regular_file_problem(resolved, MAX_INPUT_BYTES)
+    if problem is not None:
+        errors.append(_error(f"{what} {'not found' if problem == 'not found' else problem}: "
+                             f"{written!r} (looked for {resolved})", marks, path, plan))
         return
     parent[path[-1]] = str(resolved)
     files[tag] = resolved
@@ -95,10 +108,14 @@ def _read_vehicle_file(value: Any, marks: Marks, plan: Path) -> tuple[dict[str, 
     written = value if isinstance(value, str) else value.get("file")
     if not isinstance(written, str):
         raise _error(f"expected a file path, got {written!r}", marks, ("vehicle", "file"), plan)
-    path = resolve_file(written, plan)
-    if not path.is_file():
-        at = ("vehicle",) if isinstance(value, str) else ("vehicle", "file")
-        raise _error(f"vehicle file not found: {written!r} (looked for {path})", marks, at, plan)
+    at = ("vehicle",) if isinstance(value, str) else ("vehicle", "file")
+    try:
+        path = resolve_file(written, plan)
+    except ValueError as error:
+        raise _error(str(error), marks, at, plan) from None
+    problem = regular_file_problem(path)
+    if problem is not None:
+        raise _error(f"vehicle file {problem}: {written!r} (looked for {path})", marks, at, plan)
     vf = read_yaml(path, what="vehicle file")
     errors = [PlanError("unknown section" + suggest(str(k), VehicleFileModel.model_fields),
                         file=path, line=vf.marks.key((k,)).line, field=str(k))

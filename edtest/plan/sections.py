@@ -318,6 +318,14 @@ class ReportModel(Section):
     parquet: bool = True
     zoom_window_s: Range2 | None = Field(None, description="[start, end] of the zoomed plot, s")
 
+    @field_validator("html", "mdf4", "parquet", mode="after")
+    @classmethod
+    def _always_written(cls, value: bool) -> bool:
+        if not value:  # never silently ignored: the run folder always keeps the data
+            raise ValueError("expected true: the run folder always holds report.html, "
+                             "signals.mf4 and signals.parquet (only pdf can be switched off)")
+        return value
+
 
 class SystemModel(Section):
     """One drive system of a comparison plan: the plan's ``eds`` (and ``control``) with these

@@ -20,7 +20,8 @@ from typing import Any
 import yaml
 
 from edtest.errors import PlanError
-from edtest.yamlmarks import MarkedLoader, PathKey, build, compose, dotted
+from edtest.fsutil import regular_file_problem
+from edtest.yamlmarks import MAX_YAML_CHARS, MarkedLoader, PathKey, build, compose, dotted
 
 __all__ = ["MarkedLoader", "Marks", "PathKey", "Where", "YamlFile", "dotted", "merge", "read_yaml"]
 
@@ -103,6 +104,9 @@ def read_yaml(path: Path, *, what: str = "plan") -> YamlFile:
         or its top level is not a mapping.
     """
     path = Path(path)
+    problem = regular_file_problem(path, MAX_YAML_CHARS * 4)
+    if problem is not None and problem != "not found":
+        raise PlanError(f"{what} {problem}", file=path)
     try:
         raw = path.read_bytes()
     except FileNotFoundError:

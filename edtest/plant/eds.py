@@ -21,6 +21,7 @@ kernel of the simulated bench and the Python bench emulator.
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
 
@@ -29,6 +30,7 @@ from numba.extending import register_jitable
 
 from edtest.constants import RPM_PER_RADPS
 from edtest.errors import InputError
+from edtest.fsutil import regular_file_problem
 from edtest.params import EdsParams, EfficiencyMap
 
 LN_10 = math.log(10.0)
@@ -171,38 +173,46 @@ def load_efficiency_map(path: str | Path) -> EfficiencyMap:
         Missing file, bad header, a bad value (file, line, column named), or an incomplete grid.
     """
     file = resolve_map_path(path)
-    if not file.is_file():
-        raise InputError(f"efficiency map file not found: {file}", field="eds.efficiency_map_file")
+    problem = regular_file_problem(file, 50_000_000)
+    if problem is not None:
+        raise InputError(f"efficiency map file {problem}: {file}", field="eds.efficiency_map_file")
+    try:
+        text = file.read_bytes().decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise InputError(f"expected UTF-8 text (CSV), got byte 0x{error.object[error.start]:02x} "
+                         f"at offset {error.start}", file=file) from None
+    except OSError as error:
+        raise InputError(f"cannot read the efficiency map: {error.strerror or error}",
+                         file=file) from None
     points: dict[tuple[float, float], float] = {}
     header_seen = False
-    with file.open(encoding="utf-8", newline="") as handle:
-        for line_no, row in enumerate(csv.reader(handle), start=1):
-            if not row or row[0].lstrip().startswith("#"):
-                continue
-            cells = [c.strip() for c in row]
-            if not header_seen:
-                if cells[:3] != ["speed_rpm", "torque_nm", "efficiency"]:
-                    raise InputError(
-                        f"expected header 'speed_rpm,torque_nm,efficiency', got {','.join(cells)!r}",
-                        file=file, line=line_no, field="header")
-                header_seen = True
-                continue
-            if len(cells) < 3:
-                raise InputError(f"expected 3 columns, got {len(cells)}", file=file,
-                                 line=line_no, field="row")
-            n = _number(cells[0], file, line_no, "speed_rpm")
-            t = _number(cells[1], file, line_no, "torque_nm")
-            eta = _number(cells[2], file, line_no, "efficiency")
-            if n < 0.0:
-                raise InputError(f"expected a speed >= 0, got {n:g}", file=file, line=line_no,
-                                 field="speed_rpm")
-            if not 0.0 < eta <= 1.0:
-                raise InputError(f"expected 0 < efficiency <= 1, got {eta:g}", file=file,
-                                 line=line_no, field="efficiency")
-            if (n, t) in points:
-                raise InputError(f"duplicate grid point ({n:g} rpm, {t:g} N*m)", file=file,
-                                 line=line_no, field="row")
-            points[(n, t)] = eta
+    for line_no, row in enumerate(csv.reader(io.StringIO(text, newline="")), start=1):
+        if not row or row[0].lstrip().startswith("#"):
+            continue
+        cells = [c.strip() for c in row]
+        if not header_seen:
+            if cells[:3] != ["speed_rpm", "torque_nm", "efficiency"]:
+                raise InputError(
+                    f"expected header 'speed_rpm,torque_nm,efficiency', got {','.join(cells)!r}",
+                    file=file, line=line_no, field="header")
+            header_seen = True
+            continue
+        if len(cells) < 3:
+            raise InputError(f"expected 3 columns, got {len(cells)}", file=file,
+                             line=line_no, field="row")
+        n = _number(cells[0], file, line_no, "speed_rpm")
+        t = _number(cells[1], file, line_no, "torque_nm")
+        eta = _number(cells[2], file, line_no, "efficiency")
+        if n < 0.0:
+            raise InputError(f"expected a speed >= 0, got {n:g}", file=file, line=line_no,
+                             field="speed_rpm")
+        if not 0.0 < eta <= 1.0:
+            raise InputError(f"expected 0 < efficiency <= 1, got {eta:g}", file=file,
+                             line=line_no, field="efficiency")
+        if (n, t) in points:
+            raise InputError(f"duplicate grid point ({n:g} rpm, {t:g} N*m)", file=file,
+                             line=line_no, field="row")
+        points[(n, t)] = eta
     speeds = sorted({k[0] for k in points})
     torques = sorted({k[1] for k in points})
     if len(speeds) < 2 or len(torques) < 2:
