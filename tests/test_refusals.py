@@ -35,7 +35,7 @@ def test_unknown_bench_name_lists_the_choices(capsys: pytest.CaptureFixture[str]
     assert main(["run", str(QUICK), "--bench", "simm"]) == 4
     line = _one_line(capsys)
     assert "bench simm: not a bench (did you mean 'sim'?)" in line
-    assert "expected sim, virtual, a SocketCAN channel" in line and "pcan" in line
+    assert "sim, virtual, a SocketCAN channel" in line and "pcan" in line
 
 
 @pytest.mark.parametrize("kind", ["file", "missing_parent_is_a_file"])

@@ -11,7 +11,11 @@ spec                        bench
 ``can0`` (any bare name)    SocketCAN channel ``can0``, real time
 ``<interface>:<channel>``   any python-can interface: ``pcan:PCAN_USBBUS1``, ``kvaser:0``,
                             ``vector:0``, ``slcan:/dev/ttyACM0``, ``virtual:lab``, ...
+``NAME:ARGS``               any installed bench plug-in (entry point group ``edtest.benches``)
 ==========================  ==================================================================
+
+Every row is an entry point (edtest's ``pyproject.toml``), dispatched by :func:`open_bench`
+through :func:`edtest.plugins.resolve_bench`, the same way as a lab's own bench package.
 
 A bus that cannot be opened raises :class:`~edtest.errors.BenchConnectionError` with one line
 naming the bench, the interface and channel, and what to check.
@@ -35,6 +39,7 @@ from edtest.bench.base import Bench, BenchIdentity
 from edtest.bench.profile import BenchProfile, load_profile
 from edtest.errors import BenchConnectionError
 from edtest.params import TestSetup
+from edtest.plugins import BenchFactory, BenchRequest, resolve_bench
 
 if TYPE_CHECKING:
     from edtest.bench.can import CanBench
@@ -64,14 +69,8 @@ def parse_bench_spec(spec: str) -> tuple[str, str]:
         raise BenchConnectionError("bench: empty --bench spec (expected sim, virtual, can0 or <interface>:<channel>)")
     interface, sep, channel = text.partition(":")
     if not sep:
-        if _is_socketcan_name(text):
-            return "socketcan", text
-        close = difflib.get_close_matches(text, ["sim", "virtual", "can0", "vcan0"], n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise BenchConnectionError(
-            f"bench {spec}: not a bench{hint}; expected sim, virtual, a SocketCAN channel "
-            "(can0, vcan0, slcan0, or a CAN interface of this machine) or <interface>:<channel> "
-            f"with interface one of {', '.join(sorted(can.interfaces.VALID_INTERFACES))}")
+        check_bare_name(spec)
+        return "socketcan", text
     if interface not in can.interfaces.VALID_INTERFACES:
         known = ", ".join(sorted(can.interfaces.VALID_INTERFACES))
         raise BenchConnectionError(f"bench {spec}: python-can has no interface {interface!r} (known: {known})")
@@ -80,12 +79,26 @@ def parse_bench_spec(spec: str) -> tuple[str, str]:
     return interface, channel
 
 
-def _is_socketcan_name(name: str) -> bool:
-    """A bare ``--bench`` name is a SocketCAN channel when it is named like one (can0, vcan1,
-    slcan0) or this machine has a network interface of that name."""
-    if re.fullmatch(r"(v|sl|x)?can\d+", name):
-        return True
-    return "/" not in name and Path("/sys/class/net", name).exists()
+def check_bare_name(spec: str, benches: tuple[str, ...] = ("sim", "virtual")) -> None:
+    """A bare ``--bench`` name (no ``:``) that is no installed bench is a SocketCAN channel only
+    when it is named like one (can0, vcan1, slcan0) or this machine has a network interface of
+    that name; anything else (``simm``) is one line listing the choices.
+
+    Raises
+    ------
+    BenchConnectionError
+        The name is neither.
+    """
+    name = spec.strip()
+    if re.fullmatch(r"(v|sl|x)?can\d+", name) or (
+            "/" not in name and Path("/sys/class/net", name).exists()):
+        return
+    close = difflib.get_close_matches(name, list(benches) + ["can0", "vcan0"], n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    raise BenchConnectionError(
+        f"bench {spec}: not a bench{hint}; expected {', '.join(benches)}, a SocketCAN channel "
+        "(can0, vcan0, slcan0, or a CAN interface of this machine) or <interface>:<channel> "
+        f"with interface one of {', '.join(sorted(can.interfaces.VALID_INTERFACES))}")
 
 
 def open_bus(spec: str, *, bitrate: int | None = None) -> can.BusABC:
@@ -155,12 +168,13 @@ def open_bench(
     realtime: bool | None = None,
     profile: BenchProfile | str | Path | None = None,
 ) -> Bench:
-    """Open the bench named by ``spec`` for ``setup``.
+    """Open the bench named by ``spec`` for ``setup``, through the ``edtest.benches`` entry points.
 
     Parameters
     ----------
     spec
-        ``sim``, ``virtual``, ``can0`` or ``<interface>:<channel>``.
+        ``sim``, ``virtual``, ``can0``, ``<interface>:<channel>`` or ``NAME:ARGS`` of any
+        installed bench plug-in (:func:`edtest.plugins.resolve_bench`).
     setup
         The test setup.
     log_dir
@@ -172,20 +186,77 @@ def open_bench(
     profile
         Bench profile (path or loaded); None: the shipped default for ``edtest_bench.dbc``.
     """
+    ep, args = resolve_bench(spec)
+    try:
+        factory: BenchFactory = ep.load()
+    except Exception as error:  # a broken plug-in: say which one
+        raise BenchConnectionError(f"bench {spec}: the bench plug-in {ep.name} = {ep.value} "
+                                   f"cannot be loaded ({type(error).__name__}: {error})") from None
+    bench = factory(args, setup, BenchRequest(spec.strip(), log_dir, realtime, profile))
+    if not isinstance(bench, Bench):
+        raise BenchConnectionError(f"bench {spec}: the bench plug-in {ep.name} = {ep.value} "
+                                   f"returned {type(bench).__name__}, not an edtest Bench")
+    return bench
+
+
+# --- the shipped benches, registered in pyproject.toml like any lab's plug-in ------------------
+def sim_bench(args: str, setup: TestSetup, request: BenchRequest) -> Bench:
+    """``--bench sim``: the simulated plant in one compiled kernel."""
+    from edtest.bench.sim import SimBench
+
+    if args:
+        raise BenchConnectionError(f"bench {request.spec}: the sim bench takes no arguments")
+    return SimBench(setup)
+
+
+def virtual_bench(args: str, setup: TestSetup, request: BenchRequest) -> Bench:
+    """``--bench virtual``: CanBench and the bench emulator on python-can's ``virtual`` bus.
+
+    ``virtual:NAME`` is python-can's virtual channel NAME (as ``<interface>:<channel>``), where
+    e.g. ``python -m edtest.emulate --bench virtual:NAME`` answers.
+    """
+    if args:  # virtual:NAME: python-can's virtual channel NAME, a CAN bench without emulator
+        return _can_bench("virtual", args, setup, request)
+    prof = _profile(request)
+    return open_virtual_bench(setup, profile=prof, log_dir=request.log_dir,
+                              realtime=bool(request.realtime))
+
+
+def socketcan_bench(args: str, setup: TestSetup, request: BenchRequest) -> Bench:
+    """``--bench can0`` / ``socketcan:can0``: a real bench on a SocketCAN channel."""
+    if not args:
+        raise BenchConnectionError(f"bench {request.spec}: no channel after 'socketcan:'")
+    return _can_bench("socketcan", args, setup, request)
+
+
+def python_can_bench(args: str, setup: TestSetup, request: BenchRequest) -> Bench:
+    """``--bench <interface>:<channel>`` (or ``can:<interface>:<channel>``): any python-can bus."""
+    interface, channel = parse_bench_spec(args)
+    return _can_bench(interface, channel, setup, request)
+
+
+def _bus_spec(interface: str, channel: str, spec: str) -> str:
+    """The user's own spec where it names this bus (``can0``), for the messages; else canonical."""
+    try:
+        if parse_bench_spec(spec) == (interface, channel):
+            return spec.strip()
+    except BenchConnectionError:
+        pass
+    return f"{interface}:{channel}"
+
+
+def _profile(request: BenchRequest) -> BenchProfile:
+    prof = request.profile
+    return prof if isinstance(prof, BenchProfile) else load_profile(prof)
+
+
+def _can_bench(interface: str, channel: str, setup: TestSetup, request: BenchRequest) -> Bench:
     from edtest.bench.can import CanBench
 
-    kind = spec.strip()
-    if kind == "sim":
-        from edtest.bench.sim import SimBench
-
-        return SimBench(setup)
-    prof = profile if isinstance(profile, BenchProfile) else load_profile(profile)
-    if kind == "virtual":
-        return open_virtual_bench(setup, profile=prof, log_dir=log_dir, realtime=bool(realtime))
-    interface, channel = parse_bench_spec(kind)
-    bus = open_bus(kind, bitrate=prof.bitrate)
-    log_root = _log_root(log_dir)
-    rt = True if realtime is None else realtime
+    prof = _profile(request)
+    bus = open_bus(_bus_spec(interface, channel, request.spec), bitrate=prof.bitrate)
+    log_root = _log_root(request.log_dir)
+    rt = True if request.realtime is None else request.realtime
     identity = BenchIdentity(f"{interface}:{channel}", f"CAN bench on python-can {interface} channel {channel}",
                              {**_details(prof), "interface": interface, "channel": channel,
                               "bitrate": str(prof.bitrate)})
