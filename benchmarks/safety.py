@@ -125,7 +125,8 @@ def main() -> None:
     for r in rows:
         print(f"{r['mode']:9s} {r['case']:9s} from {r['speed_at_start_rpm']:7.1f} rpm: "
               f"{r['outcome']:15s} first safe frame {r['to_safe_frame_s']} s, safe state "
-              f"{r['to_safe_state_s']} s, sequence {r['duration_s']} s, end {r['end_speed_rpm']} rpm")
+              f"{r['to_safe_state_s']} s, sequence {r['duration_s']} s, end {r['end_speed_rpm']} rpm"
+              + (f" ({r['escalation']})" if r["escalation"] else ""))
 
     def summary(mode: str, kind: str, key: str) -> float | None:
         vals = [r[key] for r in rows if r["mode"] == mode and r["case"] == kind and r[key] is not None]

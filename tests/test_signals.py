@@ -57,7 +57,8 @@ CHILD = textwrap.dedent("""
         return real_exchange(self, cmd)
 
     def send(self, values, **kw):
-        if what == "canwrite" and calls["n"] == at and self._stopped is None and self.sequence is None:
+        if (what == "canwrite" and calls["n"] == at and self._stopped is None
+                and getattr(self, "sequence", None) is None):
             hit()
         return real_send(self, values, **kw)
 

@@ -265,6 +265,7 @@ class CanBench(Bench):
         if self.sequence is not None:
             out["safe_stop"] = self.sequence.record()
             out["safe_stop"]["send_errors"] = list(self._send_errors)
+            out["safe_stop"]["estop_signal"] = self.profile.has("emergency_stop")
         return out
 
     def last_frames(self) -> list[dict[str, Any]]:
@@ -430,7 +431,17 @@ class CanBench(Bench):
         self._n_rx += 1
         self._log(msg, "rx")
         if not msg.is_error_frame and not msg.is_remote_frame:
-            self.supervisor.on_frame(msg.arbitration_id, bytes(msg.data), self.now_s())
+            self.supervisor.on_frame(msg.arbitration_id, bytes(msg.data), self._arrival_s(msg))
+
+    def _arrival_s(self, msg: can.Message) -> float:
+        """When the frame arrived, on the bench clock: in real time from its receive timestamp
+        (the driver's or python-can's), so that a reading thread the scheduler held back does
+        not make frames that did arrive look late; the timeout counts missing frames."""
+        now = self.now_s()
+        if not self.realtime or not msg.timestamp:
+            return now
+        late = time.time() - msg.timestamp
+        return now - late if 0.0 <= late < 1.0 else now  # a clock from elsewhere: reading time
 
     def _log(self, msg: can.Message, direction: str) -> None:
         self._frames.append((self.now_s(), direction, msg))

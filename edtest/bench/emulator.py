@@ -66,6 +66,8 @@ from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
 from edtest.plant.plant import make_plant, plant_step
 
 Device = Literal["dyno", "eds", "bat", "estop"]
+#: Real time: how much missed plant time a late wake-up catches up at once, s.
+MAX_CATCHUP_S = 0.5
 #: The device that receives each logical command signal.
 _DEVICE_OF: dict[str, Device] = {
     "speed_cmd_rpm": "dyno", "dyno_ramp_rate_rpm_per_s": "dyno", "dyno_mode": "dyno",
@@ -143,6 +145,7 @@ class BenchEmulator:
         self._pending: set[int] = set()
         self._fb_counter = {c.name: 0 for c in self.profile.feedback}
         self._fb_period = {c.name: max(1, round(c.cycle_time_s / self.dt_s)) for c in self.profile.feedback}
+        self._fb_sent = {c.name: -(10**9) for c in self.profile.feedback}  # tick each went out
         self.faults: dict[Device, str] = {}
         self._ramp_rpm: float | None = None
         self._runaway_rpm: float | None = None
@@ -186,11 +189,19 @@ class BenchEmulator:
             remaining = t0 + k * self.dt_s - time.perf_counter()
             if remaining > 0:
                 time.sleep(remaining)
-            elif remaining < -self.dt_s:  # late by a whole tick: re-anchor, do not burst
-                t0 += math.floor(-remaining / self.dt_s) * self.dt_s
+            # Woken late (a loaded machine): the plant catches up the ticks it missed, so that
+            # plant time stays on the wall clock (a real shaft does not slow down when the
+            # emulator's thread is not scheduled); beyond MAX_CATCHUP_S it re-anchors instead.
+            behind = int((time.perf_counter() - (t0 + k * self.dt_s)) / self.dt_s)
+            catch_up = min(behind, int(MAX_CATCHUP_S / self.dt_s))
+            if behind > catch_up:
+                t0 += (behind - catch_up) * self.dt_s
             while (msg := self.bus.recv(timeout=0.0)) is not None:
                 self._on_command(msg, self.time_s)
             self._watchdog()
+            for _ in range(catch_up):
+                self._tick_plant()
+                k += 1
             self._tick_plant()
             self._send_feedback(all_messages=False)
 
@@ -322,8 +333,9 @@ class BenchEmulator:
         values = self._feedback_values()
         now = self.time_s
         for codec in self.profile.feedback:
-            if not all_messages and self.tick % self._fb_period[codec.name]:
+            if not all_messages and self.tick - self._fb_sent[codec.name] < self._fb_period[codec.name]:
                 continue
+            self._fb_sent[codec.name] = self.tick
             kinds = {i.kind for i in self.injections if now >= i.at_s and i.target in ("", codec.name)}
             if "stop_feedback" in kinds:
                 continue
