@@ -142,3 +142,26 @@ def test_command_line_runs_until_ctrl_c() -> None:
     assert proc.returncode == 0
     assert "Traceback" not in rest
     assert rest.startswith("edtest.emulate: stopped after ")
+
+
+def test_a_starved_emulator_keeps_plant_time_on_the_wall_clock(monkeypatch) -> None:
+    """Every wake-up 40 ms late (a loaded machine): the plant still runs one tick per 10 ms of
+    wall clock (it catches up), so an emulated shaft does not slow down with its thread."""
+    import time as _time
+
+    import edtest.bench.emulator as emu_module
+
+    real_sleep = _time.sleep
+    monkeypatch.setattr(emu_module.time, "sleep", lambda s: real_sleep(s + 0.04))
+    ctl = Controller()
+    try:
+        t0 = _time.perf_counter()
+        ctl.emulator.start()
+        real_sleep(1.0)
+        ctl.emulator._stop.set()
+        ctl.emulator._thread.join(timeout=2.0)
+        elapsed = _time.perf_counter() - t0
+    finally:
+        ctl.close()
+    ticks_due = elapsed / SETUP.control.dt_s
+    assert ctl.emulator.tick >= 0.85 * ticks_due  # skipping instead would give ~ 1/5 of them
