@@ -68,7 +68,9 @@ def _hold_until_fault(bench: Any, max_steps: int = 1000) -> None:
 
 def case(kind: str, realtime: bool) -> dict[str, Any]:
     """One measured stop."""
-    fault_at = 2.6  # s of bench time: after the spin-up (2.3 s) and a little settling
+    # plant time of the fault: after the spin-up (2.3 s) and a little settling; in real time the
+    # emulator's clock starts when it is opened, up to the start-up wait (1 s) before the bench's
+    fault_at = 4.0 if realtime else 2.6
     injections = {"eds_fault": [Injection("device_fault", fault_at, "eds")],
                   "runaway": [Injection("runaway", fault_at, "dyno", value=2000.0)]}.get(kind, [])
     bench = open_virtual_bench(SETUP, realtime=realtime, injections=injections)

@@ -16,7 +16,8 @@ Phases (``SafeStopSequence.phase``)
       stands; a motor that keeps driving shows earlier as a dynamometer that does not follow);
     - current: ``|measured DC current|`` above ``current_tolerance_a`` ``follow_time_s`` after
       the start: the battery simulator does not follow its 0 A limits;
-    - a non-finite or missing measurement: standstill cannot be confirmed;
+    - a non-finite speed, or a measurement older than the feedback timeout (or non-finite)
+      for ``follow_time_s``: standstill cannot be confirmed;
     - the ramp lasting longer than ``max_duration_s``: time-out.
 
     Any of these escalates to ``estop``. Standstill is ``|measured speed| <= standstill_rpm``
@@ -110,7 +111,7 @@ class SafeStopSequence:
         self.reason = reason
         self.t0_s = t_s
         speed = float(meas[MEAS_SPEED_RPM])
-        self.from_measured = math.isfinite(speed) and _fresh(meas, rules)
+        self.from_measured = math.isfinite(speed)  # the newest measured value, even if late
         start = speed if self.from_measured else last_speed_cmd_rpm
         if not math.isfinite(start):
             start = 0.0
@@ -121,14 +122,13 @@ class SafeStopSequence:
         self.escalation = ""  # why the emergency stop, "" if none
         self.estop_requested_by = ""
         self._lag_since: float | None = None
+        self._invalid_since: float | None = None
         self._samples: list[tuple[float, str, float, float, float, float]] = []
         self.end_s: float | None = None
         self.standstill = False
         if not self.from_measured:
             self._escalate(t_s, "no valid speed measurement at the start of the safe stop "
-                           f"(speed {speed:g} rpm, feedback age "
-                           f"{float(meas[MEAS_FEEDBACK_AGE_S]):.3f} s): standstill cannot be "
-                           "confirmed")
+                           f"(speed {speed:g} rpm): standstill cannot be confirmed")
 
     # --- what to send -----------------------------------------------------------------------
     def setpoint_rpm(self, t_s: float) -> float:
@@ -164,11 +164,14 @@ class SafeStopSequence:
         valid = all(math.isfinite(v) for v in (speed, torque, current)) and _fresh(meas, r)
         elapsed = t_s - self.t0_s
         if self.phase == "ramp":
-            if not valid:
-                self._escalate(t_s, f"measurement lost during the safe stop (speed {speed:g} rpm, "
-                               f"feedback age {float(meas[MEAS_FEEDBACK_AGE_S]):.3f} s at "
-                               f"t = {t_s:.2f} s): standstill cannot be confirmed")
+            if not valid:  # late or non-finite: tolerated for follow_time_s (scheduler noise)
+                self._invalid_since = t_s if self._invalid_since is None else self._invalid_since
+                if t_s - self._invalid_since >= r.follow_time_s or not math.isfinite(speed):
+                    self._escalate(t_s, f"measurement lost during the safe stop (speed {speed:g} "
+                                   f"rpm, feedback age {float(meas[MEAS_FEEDBACK_AGE_S]):.3f} s "
+                                   f"at t = {t_s:.2f} s): standstill cannot be confirmed")
                 return
+            self._invalid_since = None
             lag = abs(speed) - abs(sp)
             if lag > r.follow_tolerance_rpm:
                 self._lag_since = t_s if self._lag_since is None else self._lag_since

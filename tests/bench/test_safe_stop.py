@@ -109,6 +109,17 @@ def test_lost_or_non_finite_or_unfollowed_values_escalate(meas: np.ndarray, why:
     assert seq.phase == "estop" and why in seq.escalation
 
 
+def test_a_late_measurement_is_tolerated_for_the_follow_time_only() -> None:
+    seq = SafeStopSequence(RULES, "x", 0.0, _meas(500.0, age=0.15), last_speed_cmd_rpm=0.0)
+    assert seq.from_rpm == 500.0 and seq.phase == "ramp"  # the newest value, though late
+    seq.update(0.01, _meas(495.0, age=0.16))
+    seq.update(0.02, _meas(480.0))  # fresh again: the ramp goes on
+    assert seq.phase == "ramp"
+    for k in range(3, 40):
+        seq.update(k * 0.01, _meas(480.0, age=0.2 + k * 0.01))
+    assert seq.phase == "estop" and "measurement lost" in seq.escalation
+
+
 def test_a_non_finite_start_ramps_from_the_last_command_and_escalates() -> None:
     seq = SafeStopSequence(RULES, "x", 0.0, _meas(float("inf")), last_speed_cmd_rpm=1800.0)
     assert seq.from_rpm == 1800.0 and seq.estopped
