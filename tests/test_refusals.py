@@ -131,3 +131,20 @@ def test_report_switches_that_cannot_work_are_errors(tmp_path: Path) -> None:
     with pytest.raises(PlanError, match="report.mdf4: expected true: the run folder always holds"):
         load_plan(plan)
 
+
+
+def test_control_characters_and_lone_surrogates_never_lose_the_report(tmp_path: Path) -> None:
+    """Stored escaped (\\x07, \\ud800) in the MDF4 header, the report and summary.json."""
+    import json
+
+    plan = _plan_dir(tmp_path)
+    text = plan.read_text()
+    old = next(line for line in text.splitlines() if line.startswith("title:"))
+    plan.write_text(text.replace(old, 'title: "bell \\a nul \\0 lone \\ud800 end"', 1)
+                    .replace("max_time_s: 3600", "max_time_s: 20").replace("  pdf: true", "  pdf: false"))
+    assert main(["run", str(plan), "--bench", "sim", "--report-dir", str(tmp_path / "r")]) in (0, 1)
+    folder = next((tmp_path / "r").iterdir())
+    doc = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+    assert doc["identity"]["title"] == "bell \\x07 nul \\x00 lone \\ud800 end"
+    assert (folder / "signals.mf4").stat().st_size > 0
+    assert "bell \\x07 nul" in (folder / "report.html").read_text(encoding="utf-8")

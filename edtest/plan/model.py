@@ -175,4 +175,27 @@ class Plan(Section):
             meta["system"] = system
         if src:
             meta.update({f"{k}_file": str(v) for k, v in src.files.items()})
-        return meta
+        return {k: storable_text(v) if isinstance(v, str) else v for k, v in meta.items()}
+
+
+_CONTROL = {c for c in range(32) if chr(c) not in "\t\n\r"} | {127} | set(range(0x80, 0xA0))
+
+
+def storable_text(text: str) -> str:
+    """``text`` as every output can hold it (UTF-8 files, XML in the MDF4 header, HTML, JSON):
+    control characters other than tab and newlines, and lone surrogates (``"\\ud800"`` in a
+    YAML string), are *escaped* as ``\\xNN`` / ``\\uXXXX`` — visible, never dropped."""
+    if all(ord(c) >= 32 and not 0x7F <= ord(c) < 0xA0 and not 0xD800 <= ord(c) < 0xE000
+           or c in "\t\n\r" for c in text):
+        return text
+    out = []
+    for c in text:
+        o = ord(c)
+        if o in _CONTROL:
+            out.append(f"\\x{o:02x}")
+        elif 0xD800 <= o < 0xE000:
+            out.append(f"\\u{o:04x}")
+        else:
+            out.append(c)
+    return "".join(out)
+
