@@ -148,3 +148,17 @@ def test_control_characters_and_lone_surrogates_never_lose_the_report(tmp_path: 
     assert doc["identity"]["title"] == "bell \\x07 nul \\x00 lone \\ud800 end"
     assert (folder / "signals.mf4").stat().st_size > 0
     assert "bell \\x07 nul" in (folder / "report.html").read_text(encoding="utf-8")
+
+
+def test_what_the_run_would_allocate_is_checked_up_front(tmp_path: Path) -> None:
+    """A cycle CSV with a 1e9 s gap: refused with the size, not a MemoryError at run time."""
+    plan = _plan_dir(tmp_path)
+    (tmp_path / "gap.csv").write_text("time_s,speed_kmh\n0,0\n10,20\n1000000000,0\n")
+    text = plan.read_text()
+    old = next(line for line in text.splitlines() if line.startswith("  name: CCBC"))
+    plan.write_text(text.replace(old, "  path: gap.csv", 1))
+    with pytest.raises(PlanError) as info:
+        load_plan(plan)
+    message = str(info.value)
+    assert "one cycle (1,000,000,000 s at a 10 ms step) would record" in message
+    assert "16,000.0 GB; the limit is 4 GB" in message and "p.yaml:" in message

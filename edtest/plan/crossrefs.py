@@ -104,6 +104,41 @@ def cross_check(plan: Any, marks: Marks, file: Path) -> list[PlanError]:
             elif vclass not in classes:
                 errors.append(_err(f"unknown vehicle class {vclass!r}" + suggest(vclass, classes),
                                    marks, ("checks", i, "vehicle_class"), file))
+    errors += _allocation(plan, marks, file)
     return errors
+
+
+#: The most one cycle's recording (or the torque step's) may take: steps x channels x 8 bytes.
+MAX_BLOCK_BYTES = 4e9
+
+
+def _allocation(plan: Any, marks: Marks, file: Path) -> list[PlanError]:
+    """What the run will allocate, refused up front when one block is beyond
+    :data:`MAX_BLOCK_BYTES` (a cycle CSV with a huge time gap, a tiny control step)."""
+    from edtest.cycles import load_cycle
+    from edtest.errors import InputError
+    from edtest.signals import N_CHANNELS
+
+    dt = plan.control.step_s
+    out = []
+    try:
+        source = plan.cycle.path if plan.cycle.path is not None else str(plan.cycle.name)
+        duration = load_cycle(source, speed_unit=plan.cycle.speed_unit).duration_s
+    except (InputError, OSError, ValueError):
+        duration = 0.0  # the cycle's own check reports it
+    for what, seconds, at in (("one cycle", duration, ("cycle",)),
+                              ("the torque step", _torque_step_s(plan), ("torque_step", "hold_s"))):
+        n_bytes = seconds / dt * N_CHANNELS * 8
+        if n_bytes > MAX_BLOCK_BYTES:
+            out.append(_err(f"{what} ({seconds:,.0f} s at a {dt * 1e3:g} ms step) would record "
+                            f"{seconds / dt:,.0f} steps x {N_CHANNELS} channels x 8 bytes = "
+                            f"{n_bytes / 1e9:,.1f} GB; the limit is {MAX_BLOCK_BYTES / 1e9:g} GB "
+                            "(check the cycle's time column and control.step_s)", marks, at, file))
+    return out
+
+
+def _torque_step_s(plan: Any) -> float:
+    step = getattr(plan, "torque_step", None)
+    return 0.0 if step is None else float(step.hold_s) + 2.0 * abs(step.speed_rpm) / 1000.0 + 3.0
 
 
