@@ -114,7 +114,7 @@ _UNIT_SPELLINGS = {
 
 # --- the YAML schema ------------------------------------------------------------------------
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)  # finite numbers
 
 
 class SignalSpec(_Model):
@@ -135,7 +135,7 @@ class ChecksumSpec(_Model):
 
 
 class MessageSpec(_Model):
-    cycle_time_s: float | None = Field(default=None, gt=0)
+    cycle_time_s: float | None = Field(default=None, gt=0, le=10)
     alive_counter: str | CounterSpec | None = None
     checksum: str | ChecksumSpec | None = None
     signals: dict[str, str | SignalSpec] = Field(default_factory=dict)

@@ -131,6 +131,10 @@ def test_lab_dbc_runs_the_same_exchange_as_the_shipped_dbc(tmp_path: Path) -> No
      "feedback.EdsFb.signals.speed_rpm: 'speed_rpm' is already mapped (line {first})"),
     ("  BsimLimits:\n", "  BsimLimits:\n    cycle_time_s: -1\n", "cycle_time_s: -1",
      "commands.BsimLimits.cycle_time_s: input should be greater than 0, got -1"),
+    ("      speed_rpm: DynoFb_Speed ", "      speed_rpm: {signal: DynoFb_Speed, factor: .nan} ",
+     "speed_rpm:", "feedback.DynoFb.signals.speed_rpm.factor: input should be a finite number"),
+    ("  follow_time_s: 0.3 ", "  follow_time_s: .inf ", "follow_time_s:",
+     "safe_stop.follow_time_s: input should be a finite number"),
 ])
 def test_profile_errors_name_file_line_and_field(tmp_path: Path, old: str, new: str,
                                                  line_needle: str, expected: str) -> None:
