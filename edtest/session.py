@@ -76,6 +76,24 @@ class BenchOptions:
     realtime: bool | None = None
 
 
+def option_errors(bench: BenchOptions, report_dir: Path | None, *,
+                  report_dir_given: bool = False) -> list[str]:
+    """Options that would be ignored or would lose the run's data at its end, checked before
+    anything runs (one line each): ``--realtime`` on the simulated bench, ``--report-dir`` with
+    ``--no-report``, a report folder that is a file, read-only or cannot be created."""
+    from edtest.fsutil import writable_dir_problem
+
+    errors = []
+    if bench.realtime and bench.spec.strip() == "sim":
+        errors.append("--realtime: applies to CAN benches (virtual, can0, <interface>:<channel>); "
+                      "--bench sim runs its compiled plant as fast as it can")
+    if report_dir is None and report_dir_given:
+        errors.append("--report-dir is ignored with --no-report: give one of them")
+    if report_dir is not None and (problem := writable_dir_problem(report_dir)):
+        errors.append(f"--report-dir: {problem}")
+    return errors
+
+
 def run_on_bench(bench: BenchOptions, setup: Any, *, meta: dict[str, Any],
                  progress: ProgressFn | None, log_dir: Path | None = None) -> Any:
     """Open the bench for ``setup`` and run the test on it; returns the RunRecord.
@@ -105,6 +123,15 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
     BenchConnectionError
         The bench could not be opened (the caller turns it into one line and exit code 4).
     """
+    from edtest.interrupts import stop_signals_handled
+
+    with stop_signals_handled():  # SIGINT/SIGTERM/SIGHUP: the safe stop, the record kept
+        return _execute_plan(plan, system, bench=bench, report_root=report_root, pdf=pdf,
+                             progress=progress)
+
+
+def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_root: Path | None,
+                  pdf: bool, progress: ProgressFn | None) -> PlanRun:
     from edtest.metrics.core import compute_metrics
 
     run = PlanRun(plan, system, bench)
@@ -113,6 +140,7 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
 
         return execute_characterisation(run, report_root=report_root, pdf=pdf,
                                         progress=progress)
+    pdf = pdf and plan.report.pdf  # the plan's report: {pdf: false} as --no-pdf
     setup = plan.to_setup(system)
     # one staging folder per process: parallel sessions (pytest -n) never remove another's
     staging = None if report_root is None else report_root / f"can-logs-{os.getpid()}"
@@ -121,14 +149,20 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
                                   log_dir=staging)
     except BenchConnectionError:
         raise
-    except Exception as error:  # noqa: BLE001 - kept, so that the plan's checks fail, not re-run
-        run.error = error
+    except (Exception, KeyboardInterrupt) as error:  # noqa: BLE001 - kept, so the checks fail
+        run.error = error if isinstance(error, Exception) else RunAborted(_signal_text(error))
         return run
-    run.metrics = compute_metrics(run.record, **_segment_weighting(setup.cycle,
-                                                                   plan.cycle.vehicle_class))
-    if plan.control.compare_without_preview and not run.record.stop.aborted:
-        _baseline_without_preview(run, setup, progress)
-    run.results = run_checks(plan, run.record, run.metrics)
+    try:
+        run.metrics = compute_metrics(run.record, **_segment_weighting(setup.cycle,
+                                                                       plan.cycle.vehicle_class))
+        if plan.control.compare_without_preview and not run.record.stop.aborted:
+            _baseline_without_preview(run, setup, progress)
+        run.results = run_checks(plan, run.record, run.metrics)
+    except KeyboardInterrupt as interrupt:  # after the run: keep the record, say so, no checks
+        run.error = RunAborted(f"{_signal_text(interrupt)} while computing the metrics and checks "
+                               f"(the run itself ended: {run.record.stop.message})")
+        _mark_aborted(run, interrupt, "metrics")
+        return run
     if report_root is None:
         run.report_error = "not written (--no-report)"
     else:
@@ -194,6 +228,32 @@ def _write_report(run: PlanRun, report_root: Path, pdf: bool) -> None:
     except Exception as error:  # noqa: BLE001 - a report failure is shown, never hidden
         run.report_error = f"NOT WRITTEN: {type(error).__name__}: {error}"
         run.report_failed = True
+    except KeyboardInterrupt as interrupt:  # the folder keeps its INCOMPLETE marker
+        run.report_error = (f"NOT WRITTEN: {_signal_text(interrupt)} while writing the report "
+                            "(the run folder is marked INCOMPLETE)")
+        run.report_failed = True
+        _mark_aborted(run, interrupt, "report")
+
+
+class RunAborted(Exception):
+    """A stop signal ended the session outside the bench run (the run's checks fail with it)."""
+
+
+def _signal_text(interrupt: BaseException) -> str:
+    return f"interrupted by the operator ({getattr(interrupt, 'name', 'SIGINT')})"
+
+
+def _mark_aborted(run: PlanRun, interrupt: BaseException, phase: str) -> None:
+    """A run whose session was interrupted after the bench run is ABORTED: its stop says so."""
+    from dataclasses import replace
+
+    from edtest.record import StopCode
+
+    stop = run.record.stop
+    if not stop.aborted:
+        run.record.stop = replace(stop, code=StopCode.INTERRUPTED,
+                                  message=f"{_signal_text(interrupt)} during the {phase} "
+                                          f"(the run had ended: {stop.message})")
 
 
 def write_comparison_report(runs: list[PlanRun], report_root: Path, pdf: bool = True) -> str:
@@ -362,5 +422,5 @@ def run_plan_file(path: Path, *, bench: BenchOptions = BenchOptions(),
             progress.close()
     comparison = ""
     if plan.systems and report_dir is not None and all(r.record is not None for r in runs):
-        comparison = write_comparison_report(runs, report_dir, pdf)
+        comparison = write_comparison_report(runs, report_dir, pdf and plan.report.pdf)
     return SessionOutcome(runs, comparison)
