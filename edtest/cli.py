@@ -116,7 +116,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("plugins", help="list the installed benches, check types and battery models")
     p.set_defaults(func=_plugins)
+
+    p = sub.add_parser("fit-battery", help="R0 and RC pairs per SOC from an HPPC test (CSV)")
+    p.add_argument("csv", help="HPPC record: time_s, current_a (+ = discharge), voltage_v")
+    p.add_argument("--pairs", type=int, default=2, help="RC pairs, 1..3 (default 2)")
+    p.add_argument("--capacity-ah", type=float, required=True, help="pack capacity, Ah")
+    p.add_argument("--temp-c", type=float, default=25.0, help="test temperature, degC (default 25)")
+    p.add_argument("--max-pulse-s", type=float, default=60.0,
+                   help="longest discharge that counts as a pulse, s (default 60)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead")
+    p.set_defaults(func=_fit_battery)
     return parser
+
+
+def _fit_battery(args: argparse.Namespace) -> int:
+    from edtest.fit.hppc import fit_battery_command
+
+    return fit_battery_command(args.csv, args.pairs, args.capacity_ah, as_json_out=args.json,
+                               temp_c=args.temp_c, max_pulse_s=args.max_pulse_s)
 
 
 def _plugins(args: argparse.Namespace) -> int:

@@ -47,7 +47,7 @@ LAYERS: dict[str, int] = {
     "checks": 8,
     "report": 9,
     "plan": 10,
-    "fit": 10,
+    "fit": 10,  # identification tools (edtest fit-battery)
     # the composition root and its adapters
     "session": 11, "cli": 11, "pytest_plugin": 11, "__main__": 11,
 }

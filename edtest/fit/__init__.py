@@ -1,0 +1,1 @@
+"""Identification of model parameters from measurements (``edtest fit-battery``)."""
