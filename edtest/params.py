@@ -156,6 +156,50 @@ class EdsParams:
 
 
 @dataclass(frozen=True)
+class PackThermal:
+    """Lumped thermal model of the pack: C dT/dt = losses - (T - T_ambient) / R."""
+
+    heat_capacity_j_per_k: float
+    thermal_resistance_k_per_w: float
+    ambient_temp_c: float
+    initial_temp_c: float
+
+
+@dataclass(frozen=True)
+class TheveninParams:
+    """Thevenin battery model (edtest.plant.thevenin): tables over SOC (0..1) and temperature.
+
+    Attributes
+    ----------
+    soc
+        Increasing SOC grid, 0..1.
+    temp_c
+        Increasing temperature grid, degC (one value: no temperature dependence).
+    r0_ohm
+        R0[i_soc][j_temp], ohm.
+    r_ohm, tau_s
+        R_i[i_soc][pair] (ohm) and tau_i[i_soc][pair] (s), 1-3 pairs.
+    ocv_v
+        OCV[i_soc][j_temp], V; None: the battery's OCV(SOC) table.
+    thermal
+        Pack temperature model; None: the pack stays at ``temp_c[0]``.
+    """
+
+    soc: tuple[float, ...]
+    temp_c: tuple[float, ...]
+    r0_ohm: tuple[tuple[float, ...], ...]
+    r_ohm: tuple[tuple[float, ...], ...]
+    tau_s: tuple[tuple[float, ...], ...]
+    ocv_v: tuple[tuple[float, ...], ...] | None = None
+    thermal: PackThermal | None = None
+
+    @property
+    def pairs(self) -> int:
+        """Number of RC pairs."""
+        return len(self.r_ohm[0])
+
+
+@dataclass(frozen=True)
 class BatteryParams:
     """Traction battery emulated by the battery simulator (paper: SOC by energy, U = f(SOC))."""
 
@@ -176,6 +220,10 @@ class BatteryParams:
     initial_soc: float = 1.0
     min_voltage_v: float = 500.0
     max_voltage_v: float = 700.0
+    # The battery model the control system runs (entry point group edtest.battery_models):
+    # "rint" (OCV(SOC) and resistance_ohm) or "thevenin" (the tables of ``thevenin``).
+    model: str = "rint"
+    thevenin: TheveninParams | None = None
 
 
 @dataclass(frozen=True)

@@ -60,7 +60,10 @@ from edtest.control.preview import (
     controller_step,
 )
 from edtest.params import BatteryParams, ControlParams, Termination, TestSetup
-from edtest.plant.battery import charge_limit_a, ocv_v, soc_step
+from edtest.errors import ModelError
+from edtest.plant.battery import charge_limit_a, interp_table, ocv_v, soc_step
+from edtest.plant.battery_models import MODEL_THEVENIN, battery_model
+from edtest.plant.thevenin import MAX_PAIRS, interp_2d, pack_temp_step, rc_step
 from edtest.signals import (
     COL_CMD_SPEED_RPM,
     COL_CMD_TORQUE_NM,
@@ -98,6 +101,13 @@ class ControlDerived:
     capacity_j: float  # E_a
     max_time_s: float  # inf: no time limit
     kmh_per_rpm: float  # vehicle speed per motor speed
+    battery_model: float  # edtest.plant.battery_models.MODEL_*
+    rc_pairs: float  # Thevenin RC pairs (0 for R_int)
+    ocv_table_2d: float  # 1: OCV(SOC, T) from the Thevenin tables, 0: the OCV(SOC) table
+    pack_thermal: float  # 1: the pack temperature is modelled
+    pack_heat_capacity_j_per_k: float
+    pack_thermal_resistance_k_per_w: float
+    pack_ambient_temp_c: float
 
 
 @dataclass(frozen=True)
@@ -110,6 +120,10 @@ class ControlVars:
     stop_code: float = 0.0
     stop_value: float = 0.0
     stop_limit: float = 0.0
+    v_rc1_v: float = 0.0  # Thevenin RC overpotentials (consecutive slots), V
+    v_rc2_v: float = 0.0
+    v_rc3_v: float = 0.0
+    pack_temp_c: float = 25.0  # Thevenin pack temperature, degC
     # The step count at which the plan's cycle count is driven (inf: none); set by the run loop.
     cycles_end_step: float = math.inf
 
@@ -127,8 +141,11 @@ CONTROL_STATE = Layout("ControlStateSlots", state=(ControlVars, ""))
 CS = CONTROL_STATE.index
 N_CS = len(CONTROL_STATE)
 
-ControlConstants = namedtuple("ControlConstants", ["p", "limits", "ocv_soc", "ocv_v"])
-ControlConstants.__doc__ = """Control system parameters: ``p`` float64[N_CP], limits, OCV table."""
+ControlConstants = namedtuple("ControlConstants", ["p", "limits", "ocv_soc", "ocv_v", "th_soc",
+                                                   "th_temp", "th_ocv", "th_r0", "th_r", "th_tau"])
+ControlConstants.__doc__ = """Control system parameters: ``p`` float64[N_CP], limits, OCV table,
+and the Thevenin tables (SOC and temperature grids, OCV and R0 [soc, temp], R and tau
+[soc, pair]; one-point dummies for the R_int model)."""
 
 @dataclass
 class ControlSystem:
@@ -178,7 +195,7 @@ class ControlSystem:
     def prepared_command(self) -> np.ndarray:
         """The command before the test starts: battery simulator set for the SOC, enable 0."""
         cmd = np.zeros(N_CMD, dtype=np.float64)
-        battery_command(self.model, self.soc, cmd)
+        battery_command(self.model, self.state, self.soc, cmd)
         cmd[CMD_ENABLE] = 0.0
         return cmd
 
@@ -200,25 +217,98 @@ def make_control(setup: TestSetup, *, mode: str | None = None) -> ControlSystem:
         torque_latency_ticks=c.torque_latency_s / c.dt_s,
         capacity_j=b.capacity_wh * J_PER_WH,
         max_time_s=math.inf if term.max_time_s is None else term.max_time_s,
-        kmh_per_rpm=vehicle_speed_kmh(1.0, setup.vehicle))
+        kmh_per_rpm=vehicle_speed_kmh(1.0, setup.vehicle),
+        **_thevenin_slots(b))
     p = CONTROL_PARAMS.pack(control=c, battery=b, termination=term, derived=derived)
     model = ControlConstants(p, limit_vector(setup.limits), np.asarray(b.ocv_soc, dtype=np.float64),
-                         np.asarray(b.ocv_v, dtype=np.float64))
-    state = CONTROL_STATE.pack(state=ControlVars(soc=b.initial_soc))
+                             np.asarray(b.ocv_v, dtype=np.float64), *_thevenin_tables(b))
+    th = b.thevenin
+    pack_temp = (th.thermal.initial_temp_c if th is not None and th.thermal is not None
+                 else th.temp_c[0] if th is not None else ControlVars.pack_temp_c)
+    state = CONTROL_STATE.pack(state=ControlVars(soc=b.initial_soc, pack_temp_c=pack_temp))
     return ControlSystem(model, state, np.zeros(N_MEAS, dtype=np.float64),
                          np.zeros(N_CMD, dtype=np.float64))
 
 
+def _thevenin_slots(b: BatteryParams) -> dict[str, float]:
+    """The battery model's slots of ``ControlDerived``."""
+    th = b.thevenin
+    model = battery_model(b.model)
+    if model.code == MODEL_THEVENIN and th is None:
+        raise ModelError(f"battery.model {b.model}: the Thevenin tables (battery.thevenin) are missing")
+    thermal = th.thermal if th is not None else None
+    return dict(battery_model=float(model.code),
+                rc_pairs=float(th.pairs) if th is not None and model.code == MODEL_THEVENIN else 0.0,
+                ocv_table_2d=1.0 if th is not None and th.ocv_v is not None else 0.0,
+                pack_thermal=1.0 if thermal is not None else 0.0,
+                pack_heat_capacity_j_per_k=thermal.heat_capacity_j_per_k if thermal else 1.0,
+                pack_thermal_resistance_k_per_w=thermal.thermal_resistance_k_per_w if thermal else 1.0,
+                pack_ambient_temp_c=thermal.ambient_temp_c if thermal else 25.0)
+
+
+def _thevenin_tables(b: BatteryParams) -> tuple[np.ndarray, ...]:
+    """(soc, temp, ocv[soc, temp], r0[soc, temp], r[soc, 3], tau[soc, 3]) for ControlConstants."""
+    th = b.thevenin
+    if th is None:
+        one = np.zeros(1)
+        return one, one.copy(), np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, MAX_PAIRS)), \
+            np.ones((1, MAX_PAIRS))
+    n = len(th.soc)
+    r = np.zeros((n, MAX_PAIRS))
+    tau = np.ones((n, MAX_PAIRS))
+    r[:, :th.pairs] = np.asarray(th.r_ohm, dtype=np.float64)
+    tau[:, :th.pairs] = np.asarray(th.tau_s, dtype=np.float64)
+    ocv = (np.asarray(th.ocv_v, dtype=np.float64) if th.ocv_v is not None
+           else np.zeros((n, len(th.temp_c))))
+    return (np.asarray(th.soc, dtype=np.float64), np.asarray(th.temp_c, dtype=np.float64), ocv,
+            np.asarray(th.r0_ohm, dtype=np.float64), r, tau)
+
+
 @register_jitable
-def battery_command(cm: ControlConstants, soc: float, cmd: np.ndarray) -> float:
-    """Write the battery simulator's state for this SOC into ``cmd``; returns OCV, V."""
+def battery_command(cm: ControlConstants, cs: np.ndarray, soc: float, cmd: np.ndarray) -> float:
+    """Write the battery simulator's state for this SOC into ``cmd``; returns OCV, V.
+
+    R_int: voltage set-point OCV(SOC), resistance R. Thevenin: set-point OCV(SOC, T) minus the RC
+    overpotentials, resistance R0(SOC, T) (the simulator adds the ohmic drop).
+    """
     p = cm.p
-    ocv = ocv_v(soc, cm.ocv_soc, cm.ocv_v)
-    cmd[CMD_BAT_VOLTAGE_V] = ocv
-    cmd[CMD_BAT_RESISTANCE_OHM] = p[CP.BAT_RESISTANCE_OHM]
+    if p[CP.BATTERY_MODEL] == MODEL_THEVENIN:
+        temp = cs[CS.PACK_TEMP_C]
+        if p[CP.OCV_TABLE_2D] > 0.5:
+            ocv = interp_2d(soc, temp, cm.th_soc, cm.th_temp, cm.th_ocv)
+        else:
+            ocv = ocv_v(soc, cm.ocv_soc, cm.ocv_v)
+        cmd[CMD_BAT_VOLTAGE_V] = ocv - (cs[CS.V_RC1_V] + cs[CS.V_RC2_V] + cs[CS.V_RC3_V])
+        cmd[CMD_BAT_RESISTANCE_OHM] = interp_2d(soc, temp, cm.th_soc, cm.th_temp, cm.th_r0)
+    else:
+        ocv = ocv_v(soc, cm.ocv_soc, cm.ocv_v)
+        cmd[CMD_BAT_VOLTAGE_V] = ocv
+        cmd[CMD_BAT_RESISTANCE_OHM] = p[CP.BAT_RESISTANCE_OHM]
     cmd[CMD_BAT_MAX_DISCHARGE_A] = p[CP.BAT_MAX_DISCHARGE_CURRENT_A]
-    cmd[CMD_BAT_MAX_CHARGE_A] = charge_limit_a(soc, p[CP.BAT_MAX_CHARGE_CURRENT_A], p[CP.BAT_CHARGE_TAPER_START_SOC])
+    cmd[CMD_BAT_MAX_CHARGE_A] = charge_limit_a(soc, p[CP.BAT_MAX_CHARGE_CURRENT_A],
+                                               p[CP.BAT_CHARGE_TAPER_START_SOC])
     return ocv
+
+
+@register_jitable
+def thevenin_update(cm: ControlConstants, cs: np.ndarray, soc: float, current_a: float,
+                    dt_s: float) -> None:
+    """Advance the RC pairs and the pack temperature over the last step at the measured current."""
+    p = cm.p
+    temp = cs[CS.PACK_TEMP_C]
+    r0 = interp_2d(soc, temp, cm.th_soc, cm.th_temp, cm.th_r0)
+    heat = current_a * current_a * r0
+    for k in range(int(p[CP.RC_PAIRS])):
+        r = interp_table(soc, cm.th_soc, cm.th_r[:, k])
+        tau = interp_table(soc, cm.th_soc, cm.th_tau[:, k])
+        v = rc_step(cs[CS.V_RC1_V + k], current_a, r, tau, dt_s)
+        cs[CS.V_RC1_V + k] = v
+        if r > 0.0:
+            heat += v * v / r
+    if p[CP.PACK_THERMAL] > 0.5:
+        cs[CS.PACK_TEMP_C] = pack_temp_step(temp, heat, p[CP.PACK_AMBIENT_TEMP_C],
+                                            p[CP.PACK_THERMAL_RESISTANCE_K_PER_W],
+                                            p[CP.PACK_HEAT_CAPACITY_J_PER_K], dt_s)
 
 
 @register_jitable
@@ -265,7 +355,9 @@ def control_step(k: int, demand: np.ndarray, cm: ControlConstants, cs: np.ndarra
     speed_cmd, torque_cmd = controller_step(
         int(p[CP.MODE]), k, demand, p[CP.SPEED_LATENCY_TICKS], p[CP.TORQUE_LATENCY_TICKS],
         p[CP.SPEED_FEEDBACK_GAIN], p[CP.TORQUE_FEEDBACK_GAIN], meas[MEAS_SPEED_RPM], meas[MEAS_TORQUE_NM])
-    ocv = battery_command(cm, soc, cmd)
+    if p[CP.BATTERY_MODEL] == MODEL_THEVENIN:
+        thevenin_update(cm, cs, soc, i, dt)
+    ocv = battery_command(cm, cs, soc, cmd)
     cmd[CMD_ENABLE] = 1.0
     if limit_stop:
         speed_cmd = 0.0

@@ -157,6 +157,46 @@ class OcvModel(Section):
         return self
 
 
+class PackThermalModel(Section):
+    """Lumped pack temperature: C dT/dt = I^2 R0 + RC losses - (T - T_ambient) / R."""
+
+    heat_capacity_j_per_k: Positive
+    thermal_resistance_k_per_w: Positive
+    ambient_temp_c: float
+    initial_temp_c: float
+
+
+class TheveninModel(Section):
+    """Thevenin battery: OCV(SOC, T) and R0(SOC, T) tables, 1-3 RC pairs over SOC (fit-battery)."""
+
+    soc_pct: Annotated[list[Percent], Field(min_length=1)]
+    temp_c: Annotated[list[float], Field(min_length=1)] = Field(
+        description="temperature grid of ocv_v and r0_ohm, degC")
+    ocv_v: list[list[Positive]] | None = Field(
+        None, description="OCV[soc][temp], V (default: battery.ocv)")
+    r0_ohm: list[list[NonNegative]] = Field(description="R0[soc][temp], ohm")
+    r_ohm: list[Annotated[list[NonNegative], Field(min_length=1, max_length=3)]] = Field(
+        description="R of each RC pair [soc][pair], ohm")
+    tau_s: list[Annotated[list[Positive], Field(min_length=1, max_length=3)]] = Field(
+        description="time constant of each RC pair [soc][pair], s")
+    thermal: PackThermalModel | None = None
+
+    @model_validator(mode="after")
+    def _shapes(self) -> "TheveninModel":
+        _increasing(self.soc_pct, "soc_pct")
+        _increasing(self.temp_c, "temp_c")
+        n, m = len(self.soc_pct), len(self.temp_c)
+        tables = {"r0_ohm": self.r0_ohm, "ocv_v": self.ocv_v}
+        for name, table in tables.items():
+            if table is not None and (len(table) != n or any(len(row) != m for row in table)):
+                raise ValueError(f"{name} must have {n} rows (soc_pct) of {m} values (temp_c)")
+        pairs = len(self.r_ohm[0]) if self.r_ohm else 0
+        for name, table in {"r_ohm": self.r_ohm, "tau_s": self.tau_s}.items():
+            if len(table) != n or any(len(row) != pairs for row in table):
+                raise ValueError(f"{name} must have {n} rows (soc_pct) of {pairs} values (pairs)")
+        return self
+
+
 class BatteryModel(Section):
     """The traction battery the battery simulator emulates."""
 
@@ -170,6 +210,21 @@ class BatteryModel(Section):
     initial_soc_pct: Annotated[float, Field(gt=0, le=100)]
     min_voltage_v: Positive
     max_voltage_v: Positive
+    model: str = Field("rint", description="battery model the control system runs: rint, "
+                       "thevenin or an installed plug-in (edtest plugins)")
+    thevenin: TheveninModel | None = None
+
+    @model_validator(mode="after")
+    def _model(self) -> "BatteryModel":
+        from edtest.plant.battery_models import MODEL_THEVENIN, battery_model
+
+        try:
+            spec = battery_model(self.model)
+        except KeyError as error:
+            raise ValueError(str(error).strip("'\"")) from None
+        if spec.code == MODEL_THEVENIN and self.thevenin is None:
+            raise ValueError(f"model {self.model} needs the thevenin tables (battery.thevenin)")
+        return self
 
     @model_validator(mode="after")
     def _window(self) -> "BatteryModel":

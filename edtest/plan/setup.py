@@ -24,7 +24,9 @@ from edtest.params import (
     EdsParams,
     GradeProfile,
     Limits,
+    PackThermal,
     TestSetup,
+    TheveninParams,
     Termination,
     TorqueStep,
     VehicleParams,
@@ -34,6 +36,7 @@ from edtest.plan.sections import (
     ControlModel,
     ConversionModel,
     EdsModel,
+    TheveninModel,
     VehicleModel,
 )
 
@@ -129,7 +132,20 @@ def battery_params(battery: BatteryModel) -> BatteryParams:
         initial_soc=battery.initial_soc_pct / PCT_PER_UNIT,
         min_voltage_v=battery.min_voltage_v,
         max_voltage_v=battery.max_voltage_v,
+        model=battery.model,
+        thevenin=None if battery.thevenin is None else thevenin_params(battery.thevenin),
     )
+
+
+def thevenin_params(th: TheveninModel) -> TheveninParams:
+    """The Thevenin tables (% -> fraction)."""
+    thermal = None if th.thermal is None else record_of(PackThermal, th.thermal)
+    rows = tuple
+    return TheveninParams(
+        soc=tuple(s / PCT_PER_UNIT for s in th.soc_pct), temp_c=tuple(th.temp_c),
+        r0_ohm=rows(tuple(r) for r in th.r0_ohm), r_ohm=rows(tuple(r) for r in th.r_ohm),
+        tau_s=rows(tuple(r) for r in th.tau_s),
+        ocv_v=None if th.ocv_v is None else rows(tuple(r) for r in th.ocv_v), thermal=thermal)
 
 
 def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup:

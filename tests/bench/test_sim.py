@@ -52,6 +52,23 @@ def test_compiled_kernel_and_python_path_identical(mode):
     assert a[:, COL_MEAS_SPEED_RPM].max() > 500.0  # it really drove
 
 
+def test_compiled_kernel_and_python_path_identical_with_thevenin_battery():
+    """The Thevenin battery (RC pairs, pack temperature) in all three paths, bit for bit."""
+    from edtest.params import PackThermal, TheveninParams
+
+    th = TheveninParams(soc=(0.0, 0.5, 1.0), temp_c=(10.0, 40.0),
+                        r0_ohm=((0.07, 0.05), (0.06, 0.045), (0.055, 0.04)),
+                        r_ohm=((0.02, 0.03),) * 3, tau_s=((4.0, 70.0),) * 3,
+                        thermal=PackThermal(2.0e5, 0.01, 25.0, 25.0))
+    base = TestSetup()
+    setup = replace(base, battery=replace(base.battery, model="thevenin", thevenin=th))
+    (r1, a), (r2, b), (r3, c) = run(setup, "compiled"), run(setup, "python"), run(setup, "plain")
+    assert r1 == r2 == r3 == (N, 0)
+    assert np.array_equal(a, b) and np.array_equal(a, c)
+    rint = run(TestSetup(), "compiled")[1]
+    assert not np.array_equal(a, rint)  # the model made a difference
+
+
 def test_seed_changes_the_jitter_only():
     a = run(TestSetup(), "compiled")[1]
     s2 = replace(TestSetup(), delays=replace(TestSetup().delays, seed=2))
