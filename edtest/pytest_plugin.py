@@ -118,11 +118,11 @@ def pytest_configure(config: pytest.Config) -> None:
     config.stash[_RUNS] = {}
     config.stash[_COMPARISONS] = []
     if plans:
-        args = [str(p) for p in plans]
+        plan_args = [str(p) for p in plans]
         if config.args_source == pytest.Config.ArgsSource.ARGS:
-            config.args = list(config.args) + [a for a in args if a not in config.args]
+            config.args = list(config.args) + [a for a in plan_args if a not in config.args]
         else:  # no paths given: run the plans, not the whole testpaths
-            config.args = args
+            config.args = plan_args
 
 
 def pytest_collect_file(file_path: Path, parent: pytest.Collector) -> pytest.Collector | None:
@@ -179,10 +179,13 @@ class CheckItem(pytest.Item):
     def runtest(self) -> None:
         outcome = get_run(self.config, self.plan, self.system)
         self.user_properties.append(("plan_sha256", self.plan.sha256))
-        if outcome.record.stop.code.name == "INTERRUPTED":  # Ctrl-C: judge this plan, then stop
+        record = outcome.record
+        if record is None:
+            raise CheckFailed(f"run failed: {outcome.error}")
+        if record.stop.code.name == "INTERRUPTED":  # Ctrl-C: judge this plan, then stop
             self.session.shouldstop = "edtest: run interrupted by the operator (Ctrl-C)"
         if self.check is None:  # a plan without checks: the run itself must complete
-            stop = outcome.record.stop
+            stop = record.stop
             if stop.aborted:
                 raise CheckFailed(f"run aborted: {stop.message}")
             return

@@ -13,11 +13,17 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from edtest.checks.registry import run_checks
 from edtest.checks.result import CheckResult
 from edtest.errors import BenchConnectionError
+
+if TYPE_CHECKING:
+    from edtest.metrics import Metric
+    from edtest.params import TestSetup
+    from edtest.plan import Plan
+    from edtest.record import RunRecord
 
 #: ``progress(cycle_index, soc, elapsed_s, eta_s)``, called between chunks of the run.
 ProgressFn = Callable[[int, float, float, float], None]
@@ -27,11 +33,11 @@ ProgressFn = Callable[[int, float, float, float], None]
 class PlanRun:
     """A plan's bench run (for one drive system) with its metrics, check results and report."""
 
-    plan: Any
+    plan: Plan
     system: str | None
     bench: BenchOptions
-    record: Any = None
-    metrics: dict[str, Any] = field(default_factory=dict)
+    record: RunRecord | None = None
+    metrics: dict[str, Metric] = field(default_factory=dict)
     results: list[CheckResult] = field(default_factory=list)
     report: Path | None = None
     report_error: str = ""  # why there is no report
@@ -75,8 +81,8 @@ class BenchOptions:
     realtime: bool | None = None
 
 
-def run_on_bench(bench: BenchOptions, setup: Any, *, meta: dict[str, Any],
-                 progress: ProgressFn | None, log_dir: Path | None = None) -> Any:
+def run_on_bench(bench: BenchOptions, setup: TestSetup, *, meta: dict[str, Any],
+                 progress: ProgressFn | None, log_dir: Path | None = None) -> RunRecord:
     """Open the bench for ``setup`` and run the test on it; returns the RunRecord.
 
     A CAN bench logs its traffic into ``log_dir`` (the report then moves the log into the run
@@ -86,11 +92,11 @@ def run_on_bench(bench: BenchOptions, setup: Any, *, meta: dict[str, Any],
     from edtest.run.runner import run_test
 
     with open_bench(bench.spec, setup, log_dir=log_dir, profile=bench.profile,
-                    realtime=bench.realtime) as bench:
-        return run_test(setup, bench, meta=meta, progress=progress)
+                    realtime=bench.realtime) as opened:
+        return run_test(setup, opened, meta=meta, progress=progress)
 
 
-def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_root: Path | None,
+def execute_plan(plan: Plan, system: str | None, *, bench: BenchOptions, report_root: Path | None,
                  pdf: bool = True, progress: ProgressFn | None = None) -> PlanRun:
     """Run ``plan`` (drive system ``system`` of a comparison plan) on a bench, check, report.
 
@@ -109,22 +115,23 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
     run = PlanRun(plan, system, bench)
     setup = plan.to_setup(system)
     try:
-        run.record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
-                                  log_dir=None if report_root is None else report_root / "can-logs")
+        record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
+                              log_dir=None if report_root is None else report_root / "can-logs")
+        run.record = record
     except BenchConnectionError:
         raise
     except Exception as error:  # noqa: BLE001 - kept, so that the plan's checks fail, not re-run
         run.error = error
         return run
-    run.metrics = compute_metrics(run.record, **_segment_weighting(setup.cycle,
-                                                                   plan.cycle.vehicle_class))
-    if plan.control.compare_without_preview and not run.record.stop.aborted:
-        _baseline_without_preview(run, setup, progress)
-    run.results = run_checks(plan, run.record, run.metrics)
+    run.metrics = compute_metrics(record, **_segment_weighting(setup.cycle,
+                                                               plan.cycle.vehicle_class))
+    if plan.control.compare_without_preview and not record.stop.aborted:
+        _baseline_without_preview(run, record, setup, progress)
+    run.results = run_checks(plan, record, run.metrics)
     if report_root is None:
         run.report_error = "not written (--no-report)"
     else:
-        _write_report(run, report_root, pdf)
+        _write_report(run, record, report_root, pdf)
         try:  # the CAN log was moved into the run folder: drop the emptied staging folder
             (report_root / "can-logs").rmdir()
         except OSError:
@@ -132,7 +139,8 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
     return run
 
 
-def _baseline_without_preview(run: PlanRun, setup: Any, progress: ProgressFn | None) -> None:
+def _baseline_without_preview(run: PlanRun, record: RunRecord, setup: TestSetup,
+                              progress: ProgressFn | None) -> None:
     """Drive one cycle with controller ``none`` on the same bench, beside the plan's run.
 
     The record goes to ``extras["baseline_none"]`` (the report's preview-against-no-preview
@@ -151,9 +159,9 @@ def _baseline_without_preview(run: PlanRun, setup: Any, progress: ProgressFn | N
         base = run_on_bench(run.bench, base_setup, meta=run.plan.meta(run.system),
                             progress=progress)
     except Exception as error:  # noqa: BLE001 - the plan's own run stands; say why it is missing
-        run.record.extras["baseline_none_error"] = f"{type(error).__name__}: {error}"
+        record.extras["baseline_none_error"] = f"{type(error).__name__}: {error}"
         return
-    run.record.extras["baseline_none"] = base
+    record.extras["baseline_none"] = base
     rms_none = tracking_error(base["meas_speed_kmh"], base["demand_speed_kmh"]).rms
     rms_preview = run.metrics["speed_rms_kmh"].value
     run.metrics["speed_rms_no_preview_kmh"] = Metric(
@@ -164,23 +172,23 @@ def _baseline_without_preview(run: PlanRun, setup: Any, progress: ProgressFn | N
         "speed tracking RMS reduction of preview against no preview")
 
 
-def _segment_weighting(cycle: str, vehicle_class: str | None) -> dict[str, Any]:
+def _segment_weighting(cycle: str, vehicle_class: str | None) -> dict[str, Any]:  # kwargs
     """``segments=`` and ``segment_weights=`` for the metrics, when the plan weights its cycle
     (C-WTVC with a vehicle class); nothing otherwise."""
     from edtest.cycles import cycle_segments, find_builtin, segment_weights
 
     builtin = find_builtin(cycle)
     segments = cycle_segments(builtin.name) if builtin is not None else None
-    if not segments or vehicle_class is None:
+    if not segments or vehicle_class is None or builtin is None:
         return {}
     return {"segments": segments, "segment_weights": segment_weights(builtin.name, vehicle_class)}
 
 
-def _write_report(run: PlanRun, report_root: Path, pdf: bool) -> None:
+def _write_report(run: PlanRun, record: RunRecord, report_root: Path, pdf: bool) -> None:
     from edtest.report import write_run_folder
 
     try:
-        run.report = write_run_folder(run.record, run.metrics, run.results, plan_path=run.plan.path,
+        run.report = write_run_folder(record, run.metrics, run.results, plan_path=run.plan.path,
                                       plan_text=run.plan.text, out_root=report_root, pdf=pdf)
     except Exception as error:  # noqa: BLE001 - a report failure is shown, never hidden
         run.report_error = f"NOT WRITTEN: {type(error).__name__}: {error}"
@@ -193,9 +201,9 @@ def write_comparison_report(runs: list[PlanRun], report_root: Path, pdf: bool = 
 
     plan = runs[0].plan
     order = plan.system_names
-    runs = sorted(runs, key=lambda r: order.index(r.system))
-    entries = [(r.system, r.record, r.metrics, r.results) for r in runs]
+    runs = sorted(runs, key=lambda r: order.index(str(r.system)))
     try:
+        entries = [(str(r.system), _record_of(r), r.metrics, r.results) for r in runs]
         folder = write_comparison(entries, out_root=report_root, plan_path=plan.path,
                                   plan_text=plan.text, pdf=pdf)
     except Exception as error:  # noqa: BLE001 - shown in the summary, and the session fails
@@ -204,12 +212,18 @@ def write_comparison_report(runs: list[PlanRun], report_root: Path, pdf: bool = 
     return f"comparison report: {folder / 'comparison.html'}"
 
 
+def _record_of(run: PlanRun) -> RunRecord:
+    if run.record is None:
+        raise ValueError(f"drive system {run.system} has no run record ({run.error})")
+    return run.record
+
+
 def summary_lines(run: PlanRun) -> list[str]:
     """The summary of one run (format documented in :mod:`edtest.pytest_plugin`)."""
     plan, rec, m = run.plan, run.record, run.metrics
     label = plan.name + (f" [{run.system}]" if run.system else "")
     head = f"{label}: {plan.path} (sha256 {plan.sha256[:12]}) on bench {run.bench_spec}"
-    if run.error is not None:
+    if run.error is not None or rec is None:
         return [head, f"  run failed: {run.error}"]
 
     def val(key: str, spec: str, scale: float = 1.0) -> str:
@@ -252,7 +266,7 @@ class ProgressLine:
     TTY_EVERY_S = 0.2  # redraw period on a terminal, s
     LINE_EVERY_S = 5.0  # period of a new line otherwise (CI logs), s
 
-    def __init__(self, label: str, setup: Any, write: Callable[[str, bool], None],
+    def __init__(self, label: str, setup: TestSetup, write: Callable[[str, bool], None],
                  tty: bool) -> None:
         self.label, self.setup, self.write, self.tty = label, setup, write, tty
         self.every_s = self.TTY_EVERY_S if tty else self.LINE_EVERY_S

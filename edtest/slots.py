@@ -84,7 +84,7 @@ class Layout:
         self.slots: tuple[Slot, ...] = tuple(slots)
         self.groups = dict(groups)
         #: namedtuple of ints: ``index.NAME`` is the slot of NAME (numba: a frozen constant).
-        self.index: Any = namedtuple(title, names)(*range(len(names)))  # type: ignore[misc]
+        self.index: Any = namedtuple(title, names)(*range(len(names)))
 
     def __len__(self) -> int:
         return len(self.slots)

@@ -13,8 +13,9 @@ The plan reader (:mod:`edtest.plan.yamlfile`) and the bench-profile reader
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import yaml
 

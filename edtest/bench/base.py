@@ -54,7 +54,7 @@ class Bench(ABC):
             Measurement vector, float64[N_MEAS].
         """
 
-    def run_block(self, demand: np.ndarray, n_steps: int, control: "ControlSystem",
+    def run_block(self, demand: np.ndarray, n_steps: int, control: ControlSystem,
                   out: np.ndarray) -> tuple[int, int] | None:
         """Run up to ``n_steps`` control steps in the backend's own way, or ``None``.
 
@@ -74,7 +74,7 @@ class Bench(ABC):
     def close(self) -> None:
         """Release the bench (after :meth:`safe_stop`)."""
 
-    def __enter__(self) -> "Bench":
+    def __enter__(self) -> Bench:
         return self
 
     def __exit__(self, *exc: object) -> None:

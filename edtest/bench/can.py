@@ -30,13 +30,19 @@ import collections
 import math
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import can
 import numpy as np
 
 from edtest.bench.base import Bench, BenchIdentity
+from edtest.bench.pacing import Pacer
+from edtest.bench.profile import BenchProfile
+from edtest.bench.supervisor import Fault, Supervisor
+from edtest.errors import BenchError
+from edtest.params import TestSetup
 from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
@@ -48,11 +54,6 @@ from edtest.vectors import (
     FAULT_COMM_TIMEOUT,
     new_command,
 )
-from edtest.bench.pacing import Pacer
-from edtest.bench.profile import BenchProfile
-from edtest.bench.supervisor import Fault, Supervisor
-from edtest.errors import BenchError
-from edtest.params import TestSetup
 
 LAST_FRAMES = 40  # frames kept for the record when a run stops
 STARTUP_WAIT_S = 1.0  # real time: the first exchange waits this long for every feedback message

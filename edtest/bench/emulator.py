@@ -33,6 +33,12 @@ from typing import Any, Literal
 import can
 import numpy as np
 
+from edtest.bench.codec import MessageCodec
+from edtest.bench.profile import BenchProfile, load_profile
+from edtest.control.system import make_control
+from edtest.params import TestSetup
+from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
+from edtest.plant.plant import make_plant, plant_step
 from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
@@ -58,12 +64,6 @@ from edtest.vectors import (
     STATUS_POWER_LIMITED,
     STATUS_TORQUE_LIMITED,
 )
-from edtest.bench.codec import MessageCodec
-from edtest.bench.profile import BenchProfile, load_profile
-from edtest.params import TestSetup
-from edtest.control.system import make_control
-from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
-from edtest.plant.plant import make_plant, plant_step
 
 Device = Literal["dyno", "eds", "bat"]
 #: The device that receives each logical command signal.

@@ -27,9 +27,9 @@ import errno
 import logging
 import tempfile
 import uuid
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import can
 
@@ -85,7 +85,7 @@ def open_bus(spec: str, *, bitrate: int | None = None) -> can.BusABC:
         One line naming the bench spec and what to check, whatever python-can or the driver raised.
     """
     interface, channel = parse_bench_spec(spec)
-    kwargs: dict[str, object] = {}
+    kwargs: dict[str, Any] = {}
     if bitrate is not None and interface not in ("socketcan", "virtual", "udp_multicast"):
         kwargs["bitrate"] = bitrate
     if interface == "virtual":
@@ -132,7 +132,8 @@ def _explain(spec: str, interface: str, channel: str, error: Exception, notes: l
     hint = _HINTS.get(interface, "is its driver installed and the device connected?")
     notes = [n for n in notes if not n.startswith("uptime library")]
     note = f"; {notes[-1]}" if notes and notes[-1] not in detail else ""
-    return f"bench {spec}: python-can interface '{interface}' channel '{channel}' cannot be opened ({detail}{note}) — {hint}"
+    return (f"bench {spec}: python-can interface '{interface}' channel '{channel}' cannot be opened "
+            f"({detail}{note}) — {hint}")
 
 
 def open_bench(
@@ -247,7 +248,7 @@ def open_virtual_bench(
     log_dir: Path | None = None,
     realtime: bool = False,
     injections: list | None = None,
-) -> "CanBench":
+) -> CanBench:
     """A CanBench and the in-process bench emulator on a fresh python-can ``virtual`` channel.
 
     Lock-step (``realtime=False``): the emulator is stepped right after each set of command
@@ -279,7 +280,7 @@ def _log_root(log_dir: Path | None) -> Path:
 
 
 def _stamp() -> str:
-    return datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
+    return datetime.now(UTC).strftime("%Y%m%dT%H%M%S%fZ")
 
 
 def _details(prof: BenchProfile) -> dict[str, str]:

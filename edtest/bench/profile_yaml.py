@@ -8,8 +8,9 @@ PyYAML would silently overwrite, are errors. :func:`validation_error` turns a py
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import yaml
 from pydantic import ValidationError

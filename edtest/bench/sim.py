@@ -14,18 +14,18 @@ sources is kept beside the cache and a changed source flushes it (``_guard_cache
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numba
 import numpy as np
 
 from edtest.bench.base import Bench, BenchIdentity
-from edtest.vectors import CMD_ENABLE, CMD_SPEED_RPM, CMD_TORQUE_NM, MEAS_SPEED_RPM, N_MEAS
 from edtest.control.system import ControlSystem, control_step, make_control
 from edtest.params import TestSetup
 from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
 from edtest.plant.plant import X, make_plant, plant_step
+from edtest.vectors import CMD_ENABLE, CMD_SPEED_RPM, CMD_TORQUE_NM, MEAS_SPEED_RPM, N_MEAS
 
 _PACKAGE = Path(__file__).resolve().parent.parent
 #: Sources inlined into the kernel: a change in any of them invalidates the numba cache.

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from edtest.bench.codec import MessageCodec
+from edtest.record import StopCode
 from edtest.vectors import (
     FAULT_ALIVE_COUNTER,
     FAULT_BATTERY_SIM,
@@ -42,8 +44,6 @@ from edtest.vectors import (
     STATUS_TORQUE_LIMITED,
     new_measurement,
 )
-from edtest.bench.codec import MessageCodec
-from edtest.record import StopCode
 
 #: Logical feedback value -> measurement vector index.
 MEAS_OF = {

@@ -12,6 +12,10 @@ from __future__ import annotations
 import numpy as np
 from numba.extending import register_jitable
 
+from edtest.constants import PCT_PER_UNIT
+from edtest.params import Limits
+from edtest.record import STOP_TEXT, StopCode
+from edtest.slots import Layout
 from edtest.vectors import (
     FAULT_ALIVE_COUNTER,
     FAULT_CHECKSUM,
@@ -25,10 +29,6 @@ from edtest.vectors import (
     MEAS_TORQUE_NM,
     MEAS_WINDING_TEMP_C,
 )
-from edtest.constants import PCT_PER_UNIT
-from edtest.params import Limits
-from edtest.record import STOP_TEXT, StopCode
-from edtest.slots import Layout
 
 #: The limit vector (``ControlConstants.limits``): the float fields of Limits, in order.
 LIMITS = Layout("LimitSlots", limits=(Limits, ""))

@@ -29,24 +29,6 @@ from dataclasses import dataclass
 import numpy as np
 from numba.extending import register_jitable
 
-from edtest.vectors import (
-    CMD_BAT_MAX_CHARGE_A,
-    CMD_BAT_MAX_DISCHARGE_A,
-    CMD_BAT_RESISTANCE_OHM,
-    CMD_BAT_VOLTAGE_V,
-    CMD_ENABLE,
-    CMD_SPEED_RPM,
-    CMD_TORQUE_NM,
-    MEAS_DC_CURRENT_A,
-    MEAS_DC_VOLTAGE_V,
-    MEAS_INVERTER_TEMP_C,
-    MEAS_SPEED_RPM,
-    MEAS_STATUS_BITS,
-    MEAS_TORQUE_NM,
-    MEAS_WINDING_TEMP_C,
-    N_CMD,
-    N_MEAS,
-)
 from edtest.constants import J_PER_WH
 from edtest.control.monitor import is_limit_stop, limit_vector, stop_rule
 from edtest.control.preview import (
@@ -59,8 +41,8 @@ from edtest.control.preview import (
     N_DEMAND,
     controller_step,
 )
-from edtest.params import BatteryParams, ControlParams, Termination, TestSetup
 from edtest.errors import ModelError
+from edtest.params import BatteryParams, ControlParams, Termination, TestSetup
 from edtest.plant.battery import charge_limit_a, interp_table, ocv_v, soc_step
 from edtest.plant.battery_models import MODEL_THEVENIN, battery_model
 from edtest.plant.thevenin import MAX_PAIRS, interp_2d, pack_temp_step, rc_step
@@ -87,6 +69,24 @@ from edtest.signals import (
     COL_WINDING_TEMP_C,
 )
 from edtest.slots import Layout
+from edtest.vectors import (
+    CMD_BAT_MAX_CHARGE_A,
+    CMD_BAT_MAX_DISCHARGE_A,
+    CMD_BAT_RESISTANCE_OHM,
+    CMD_BAT_VOLTAGE_V,
+    CMD_ENABLE,
+    CMD_SPEED_RPM,
+    CMD_TORQUE_NM,
+    MEAS_DC_CURRENT_A,
+    MEAS_DC_VOLTAGE_V,
+    MEAS_INVERTER_TEMP_C,
+    MEAS_SPEED_RPM,
+    MEAS_STATUS_BITS,
+    MEAS_TORQUE_NM,
+    MEAS_WINDING_TEMP_C,
+    N_CMD,
+    N_MEAS,
+)
 from edtest.vehicle import vehicle_speed_kmh
 
 __all__ = ["ControlConstants", "ControlSystem", "N_DEMAND", "control_step", "make_control"]
@@ -217,7 +217,7 @@ def make_control(setup: TestSetup, *, mode: str | None = None) -> ControlSystem:
         torque_latency_ticks=c.torque_latency_s / c.dt_s,
         capacity_j=b.capacity_wh * J_PER_WH,
         max_time_s=math.inf if term.max_time_s is None else term.max_time_s,
-        kmh_per_rpm=vehicle_speed_kmh(1.0, setup.vehicle),
+        kmh_per_rpm=float(vehicle_speed_kmh(1.0, setup.vehicle)),
         **_thevenin_slots(b))
     p = CONTROL_PARAMS.pack(control=c, battery=b, termination=term, derived=derived)
     model = ControlConstants(p, limit_vector(setup.limits), np.asarray(b.ocv_soc, dtype=np.float64),

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from edtest.constants import KMH_PER_MPS
 from edtest.cycles.cycle import Cycle
-from edtest.cycles.library import CYCLES_DIR_ENV, BUILTINS, builtin_keys, cycles_dir, find_builtin
+from edtest.cycles.library import BUILTINS, CYCLES_DIR_ENV, builtin_keys, cycles_dir, find_builtin
 from edtest.errors import CycleError
 
 _SPEED_COLUMNS = {"speed_kmh": "kmh", "speed_mps": "mps", "speed": None}

@@ -274,7 +274,7 @@ def fit_battery_command(csv: str, pairs: int, capacity_ah: float, *, as_json_out
     print(f"{csv}: {len(fits)} discharge pulses, {pairs} RC pair(s), capacity {capacity_ah:g} Ah")
     print(head + f" {'fit error mV':>13s}")
     for f in fits:
-        cells = "".join(f" {r * 1e3:9.3f} {tau:8.2f}" for r, tau in zip(f.r_ohm, f.tau_s))
+        cells = "".join(f" {r * 1e3:9.3f} {tau:8.2f}" for r, tau in zip(f.r_ohm, f.tau_s, strict=False))
         print(f"{f.soc_pct:7.2f} {f.current_a:8.1f} {f.r0_ohm * 1e3:9.3f}{cells} {f.rms_mv:13.3f}")
     worst = max(fits, key=lambda f: f.rms_mv)
     print(f"fit error: RMS {np.sqrt(np.mean([f.rms_mv ** 2 for f in fits])):.3f} mV over all pulses, "

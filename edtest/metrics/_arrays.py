@@ -14,7 +14,6 @@ import numpy as np
 
 from edtest.record import RunRecord
 
-
 #: Records at least this long are gathered by the compiled kernel; shorter ones by numpy.
 _COMPILED_MIN_ROWS = 100_000
 

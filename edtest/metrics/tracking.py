@@ -211,7 +211,7 @@ class BandResult:
         return [
             Excursion(float(s), float(d), float(b), float(e))
             for s, d, b, e in zip(
-                self.start_s, self.duration_s, self.max_beyond_band_kmh, self.max_error_kmh
+                self.start_s, self.duration_s, self.max_beyond_band_kmh, self.max_error_kmh, strict=False
             )
         ]
 

@@ -264,7 +264,7 @@ class VehicleParts(tuple):  # noqa: SLOT001  (a 3-tuple with the battery beside 
     battery: BatteryParams | None
 
     def __new__(cls, vehicle: VehicleParams, conversion: ConversionParams, eds: EdsParams,
-                battery: BatteryParams | None) -> "VehicleParts":
+                battery: BatteryParams | None) -> VehicleParts:
         self = super().__new__(cls, (vehicle, conversion, eds))
         self.battery = battery
         return self

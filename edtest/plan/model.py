@@ -72,7 +72,7 @@ class Plan(Section):
     battery: BatteryModel
     cycle: CycleModel
     control: ControlModel
-    plant: PlantModel
+    plant: PlantModel  # type: ignore[valid-type]  # generated from params.BenchDelays
     termination: TerminationModel
     limits: LimitsModel
     torque_step: TorqueStepModel | None = None

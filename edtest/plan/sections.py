@@ -31,7 +31,7 @@ class Section(BaseModel):
 
 
 def _increasing(values: list[float], what: str) -> None:
-    if any(b <= a for a, b in zip(values, values[1:])):
+    if any(b <= a for a, b in zip(values, values[1:], strict=False)):
         raise ValueError(f"{what} must increase strictly, got {values}")
 
 
@@ -73,7 +73,7 @@ class GradeProfileModel(Section):
     grade_pct: Annotated[list[Annotated[float, Field(ge=-100, le=100)]], Field(min_length=1)]
 
     @model_validator(mode="after")
-    def _same_length(self) -> "GradeProfileModel":
+    def _same_length(self) -> GradeProfileModel:
         if len(self.distance_m) != len(self.grade_pct):
             raise ValueError(f"distance_m has {len(self.distance_m)} points but grade_pct has "
                              f"{len(self.grade_pct)}")
@@ -96,7 +96,7 @@ class ConversionModel(Section):
     grade_profile: GradeProfileModel | None = None
 
     @model_validator(mode="after")
-    def _one_grade(self) -> "ConversionModel":
+    def _one_grade(self) -> ConversionModel:
         if (self.grade_pct is None) == (self.grade_profile is None):
             raise ValueError("give exactly one of grade_pct (constant) or grade_profile")
         return self
@@ -147,12 +147,12 @@ class OcvModel(Section):
     source: str = ""
 
     @model_validator(mode="after")
-    def _table(self) -> "OcvModel":
+    def _table(self) -> OcvModel:
         if len(self.soc_pct) != len(self.voltage_v):
             raise ValueError(f"soc_pct has {len(self.soc_pct)} points but voltage_v has "
                              f"{len(self.voltage_v)}")
         _increasing(self.soc_pct, "soc_pct")
-        if any(b < a for a, b in zip(self.voltage_v, self.voltage_v[1:])):
+        if any(b < a for a, b in zip(self.voltage_v, self.voltage_v[1:], strict=False)):
             raise ValueError("voltage_v must not fall as SOC rises")
         return self
 
@@ -182,7 +182,7 @@ class TheveninModel(Section):
     thermal: PackThermalModel | None = None
 
     @model_validator(mode="after")
-    def _shapes(self) -> "TheveninModel":
+    def _shapes(self) -> TheveninModel:
         _increasing(self.soc_pct, "soc_pct")
         _increasing(self.temp_c, "temp_c")
         n, m = len(self.soc_pct), len(self.temp_c)
@@ -215,7 +215,7 @@ class BatteryModel(Section):
     thevenin: TheveninModel | None = None
 
     @model_validator(mode="after")
-    def _model(self) -> "BatteryModel":
+    def _model(self) -> BatteryModel:
         from edtest.plant.battery_models import MODEL_THEVENIN, battery_model
 
         try:
@@ -227,7 +227,7 @@ class BatteryModel(Section):
         return self
 
     @model_validator(mode="after")
-    def _window(self) -> "BatteryModel":
+    def _window(self) -> BatteryModel:
         if self.min_voltage_v >= self.max_voltage_v:
             raise ValueError(f"min_voltage_v ({self.min_voltage_v:g} V) must be below "
                              f"max_voltage_v ({self.max_voltage_v:g} V)")
@@ -245,7 +245,7 @@ class CycleModel(Section):
         None, description="vehicle class for segment weighting (C-WTVC), e.g. heavy_truck")
 
     @model_validator(mode="after")
-    def _one_source(self) -> "CycleModel":
+    def _one_source(self) -> CycleModel:
         if (self.name is None) == (self.path is None):
             raise ValueError("give exactly one of name (built-in cycle) or path (CSV file)")
         return self
@@ -322,7 +322,7 @@ class TorqueStepModel(Section):
     hold_s: Positive
 
     @model_validator(mode="after")
-    def _a_step(self) -> "TorqueStepModel":
+    def _a_step(self) -> TorqueStepModel:
         if self.from_torque_nm == self.to_torque_nm:
             raise ValueError("from_torque_nm and to_torque_nm are equal: no step")
         return self
@@ -338,7 +338,7 @@ class OperatingPointModel(Section):
     torque_nm: Range2
 
     @model_validator(mode="after")
-    def _ranges(self) -> "OperatingPointModel":
+    def _ranges(self) -> OperatingPointModel:
         _range(self.speed_rpm, "speed_rpm")
         _range(self.torque_nm, "torque_nm")
         if self.speed_rpm[0] < 0:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 from pydantic import BaseModel
 
@@ -25,9 +25,9 @@ from edtest.params import (
     GradeProfile,
     Limits,
     PackThermal,
+    Termination,
     TestSetup,
     TheveninParams,
-    Termination,
     TorqueStep,
     VehicleParams,
 )
@@ -49,7 +49,7 @@ R = TypeVar("R")
 
 def record_of(cls: type[R], section: BaseModel) -> R:
     """The parameter record of a section generated from it (``sections.section_of``): same keys."""
-    keys = {f.name for f in dataclasses.fields(cls)} & set(type(section).model_fields)
+    keys = {f.name for f in dataclasses.fields(cast(Any, cls))} & set(type(section).model_fields)
     return cls(**{k: getattr(section, k) for k in keys})
 
 
@@ -148,9 +148,9 @@ def thevenin_params(th: TheveninModel) -> TheveninParams:
         ocv_v=None if th.ocv_v is None else rows(tuple(r) for r in th.ocv_v), thermal=thermal)
 
 
-def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup:
+def build_setup(plan: Plan, eds: EdsModel, control: ControlModel) -> TestSetup:
     """The whole :class:`~edtest.params.TestSetup` of a plan, for one drive system."""
-    c, p, d = control, plan.plant, plan.plant.dyno
+    c, p, d = control, plan.plant, plan.plant.dyno  # type: ignore[attr-defined]  # generated section
     t, lim, step = plan.termination, plan.limits, plan.torque_step
     return TestSetup(
         cycle=plan.cycle.path if plan.cycle.path is not None else str(plan.cycle.name),

@@ -49,7 +49,7 @@ class Marks:
         where = self.keys.get(tuple(path))
         return where if where is not None else self.value(path)
 
-    def moved(self, src: PathKey, dst: PathKey) -> "Marks":
+    def moved(self, src: PathKey, dst: PathKey) -> Marks:
         """A copy of the marks under ``src`` re-rooted at ``dst`` (for merged sub-trees)."""
         out = Marks()
         n = len(src)
@@ -59,7 +59,7 @@ class Marks:
                     target[tuple(dst) + path[n:]] = where
         return out
 
-    def update(self, other: "Marks") -> None:
+    def update(self, other: Marks) -> None:
         """Add (and override with) the positions of ``other``."""
         self.values.update(other.values)
         self.keys.update(other.keys)

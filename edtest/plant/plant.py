@@ -35,6 +35,21 @@ from dataclasses import dataclass
 import numpy as np
 from numba.extending import register_jitable
 
+from edtest.constants import RPM_PER_RADPS
+from edtest.params import BenchDelays, DynoParams, EdsParams
+from edtest.plant.battery import battery_sim_step
+from edtest.plant.delays import new_ring, ring_length, ring_nearest, ring_push, ring_read
+from edtest.plant.dyno import dyno_step
+from edtest.plant.eds import (
+    clip_torque,
+    dc_power_w,
+    map_arrays,
+    map_efficiency,
+    torque_envelope,
+    torque_time_constant_s,
+)
+from edtest.plant.thermal import heat_split_w, node_step
+from edtest.slots import Layout
 from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
@@ -57,21 +72,7 @@ from edtest.vectors import (
     STATUS_DYNO_LIMITED,
     STATUS_TORQUE_LIMITED,
 )
-from edtest.constants import RPM_PER_RADPS
-from edtest.params import BenchDelays, DynoParams, EdsParams
-from edtest.plant.battery import battery_sim_step
-from edtest.plant.delays import new_ring, ring_length, ring_nearest, ring_push, ring_read
-from edtest.plant.dyno import dyno_step
-from edtest.plant.eds import (
-    clip_torque,
-    dc_power_w,
-    map_arrays,
-    map_efficiency,
-    torque_envelope,
-    torque_time_constant_s,
-)
-from edtest.plant.thermal import heat_split_w, node_step
-from edtest.slots import Layout
+
 
 @dataclass(frozen=True)
 class PlantDerived:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -27,19 +27,22 @@ import numpy as np
 from edtest.checks.result import CheckResult
 from edtest.constants import PCT_PER_UNIT
 from edtest.metrics import Metric
+from edtest.record import RunRecord
 from edtest.report import identity as idn
 from edtest.report import plotstyle as ps
 from edtest.report.decimate import minmax_envelope
 from edtest.report.effmap import (
-    load_map, operating_grid, peak_map_efficiency_pct, peak_measured_efficiency_pct,
+    load_map,
+    operating_grid,
+    peak_map_efficiency_pct,
+    peak_measured_efficiency_pct,
 )
-from edtest.report.plotstyle import FigureSpec
 from edtest.report.folder import file_sha256, make_folder
 from edtest.report.formatting import fmt_fixed, fmt_num, mpl_text, safe_filename
+from edtest.report.plotstyle import FigureSpec
 from edtest.report.render import render_html, render_pdf
 from edtest.report.results import metric_value
 from edtest.report.summary import jsonable, write_summary
-from edtest.record import RunRecord
 from edtest.signals import COL_DC_POWER_W, COL_MEAS_SPEED_RPM, COL_MEAS_TORQUE_NM, COL_SOC, COL_TIME_S
 
 Entry = tuple[str, RunRecord, dict[str, Metric], list[CheckResult]]
@@ -134,7 +137,7 @@ def table3(figs: list[dict[str, float]]) -> tuple[list[dict[str, Any]], list[dic
                 "key": rd.key, "label": rd.label, "short": rd.short, "unit": rd.unit,
                 "better": rd.better,
                 "cells": [{"value": v, "text": _text(v, rd.decimals), "best": b}
-                          for v, b in zip(values, best)],
+                          for v, b in zip(values, best, strict=False)],
             })
         return rows
     return build(ROWS), build(INFO_ROWS)
@@ -146,12 +149,12 @@ def _bar_figure(labels: list[str], rows: list[dict[str, Any]], folder: Path) -> 
     nrows = -(-n // ncols)
     with ps.style():
         fig, axes = ps.new_figure(6.0 * nrows + 0.5, nrows, ncols)
-        for ax, row in zip(axes.ravel(), rows):
+        for ax, row in zip(axes.ravel(), rows, strict=False):
             values = [c["value"] if math.isfinite(c["value"]) else 0.0 for c in row["cells"]]
             colors = [ps.GREEN if c["best"] else ps.SKY for c in row["cells"]]
             x = np.arange(len(labels))
             bars = ax.bar(x, values, color=colors, edgecolor=ps.BLACK, linewidth=0.6)
-            for bar, c in zip(bars, row["cells"]):
+            for bar, c in zip(bars, row["cells"], strict=False):
                 ax.annotate(c["text"], (bar.get_x() + bar.get_width() / 2, bar.get_height()),
                             ha="center", va="bottom", fontsize=8.0, xytext=(0, 1.5),
                             textcoords="offset points")
@@ -257,13 +260,13 @@ def write_comparison(
     ctx = {"ident": ident, "labels": labels, "rows": rows, "info_rows": info, "runs": runs,
            "figures": figures, "warnings": _like_for_like(entries),
            "plan_text": plan.content.decode("utf-8", errors="replace"),
-           "generated": idn.readable_utc(datetime.now(timezone.utc).isoformat())}
+           "generated": idn.readable_utc(datetime.now(UTC).isoformat())}
     html = render_html("compare.html.j2", ctx, folder / "comparison.html")
     pages = render_pdf(html, folder / "comparison.pdf") if pdf else None
     doc = {"schema": "edtest.comparison/1", "identity": ident, "entries": labels,
            "table": {r["key"]: {"label": r["label"], "unit": r["unit"], "better": r["better"],
-                                "values": dict(zip(labels, [c["value"] for c in r["cells"]])),
-                                "best": [lb for lb, c in zip(labels, r["cells"]) if c["best"]]}
+                                "values": dict(zip(labels, [c["value"] for c in r["cells"]], strict=False)),
+                                "best": [lb for lb, c in zip(labels, r["cells"], strict=False) if c["best"]]}
                      for r in rows + info},
            "runs": runs, "warnings": ctx["warnings"], "report": {"pdf_pages": pages},
            "files": [{"name": p.relative_to(folder).as_posix(), "bytes": p.stat().st_size,

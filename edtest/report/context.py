@@ -10,12 +10,12 @@ import numpy as np
 from edtest.checks.result import CheckResult
 from edtest.constants import MS_PER_S, S_PER_H
 from edtest.metrics import Metric
+from edtest.record import RunRecord
 from edtest.report import identity as idn
 from edtest.report import setup_tables as st
-from edtest.report.plotstyle import FigureSpec
 from edtest.report.formatting import fmt_num
+from edtest.report.plotstyle import FigureSpec
 from edtest.report.results import metric_groups, metric_row, table2_rows, verdict_rows
-from edtest.record import RunRecord
 
 #: Metrics shown again on page one, when present.
 KEY_METRICS: tuple[str, ...] = (

@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from edtest.report.identity import parse_utc
 from edtest.record import RunRecord
+from edtest.report.identity import parse_utc
 from edtest.signals import CHANNELS, COL_TIME_S
 
 #: Channels stored as unsigned integers when their values allow it.
@@ -148,7 +148,7 @@ def write_parquet(record: RunRecord, path: Path, *, identity: dict[str, Any] | N
     dtypes = channel_dtypes(record, np.float64)
     fields = [pa.field(ch.name, pa.from_numpy_dtype(dt), nullable=False,
                        metadata={"unit": ch.unit, "description": ch.description})
-              for ch, dt in zip(CHANNELS, dtypes)]
+              for ch, dt in zip(CHANNELS, dtypes, strict=False)]
     meta = {
         "edtest.units": json.dumps({ch.name: ch.unit for ch in CHANNELS}),
         "edtest.dt_s": repr(float(record.dt_s)),

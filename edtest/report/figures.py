@@ -17,18 +17,32 @@ import numpy as np
 
 from edtest.constants import PCT_PER_UNIT
 from edtest.metrics.tracking import tolerance_band
-from edtest.report import plotstyle as ps
-from edtest.report.figures_more import more_figures
-from edtest.report.plotstyle import FigureSpec
-from edtest.report.decimate import (
-    DEFAULT_BUCKETS, band_buckets, busiest_window, envelope_indices, minmax_envelope,
-)
-from edtest.report.formatting import fmt_num
 from edtest.record import RunRecord
+from edtest.report import plotstyle as ps
+from edtest.report.decimate import (
+    DEFAULT_BUCKETS,
+    band_buckets,
+    busiest_window,
+    envelope_indices,
+    minmax_envelope,
+)
+from edtest.report.figures_more import more_figures
+from edtest.report.formatting import fmt_num
+from edtest.report.plotstyle import FigureSpec
 from edtest.signals import (
-    COL_CMD_TORQUE_NM, COL_CYCLE_INDEX, COL_DC_CURRENT_A, COL_DC_VOLTAGE_V, COL_DEMAND_SPEED_KMH,
-    COL_DEMAND_TORQUE_NM, COL_INVERTER_TEMP_C, COL_MEAS_SPEED_KMH, COL_MEAS_TORQUE_NM, COL_OCV_V,
-    COL_SOC, COL_TIME_S, COL_WINDING_TEMP_C,
+    COL_CMD_TORQUE_NM,
+    COL_CYCLE_INDEX,
+    COL_DC_CURRENT_A,
+    COL_DC_VOLTAGE_V,
+    COL_DEMAND_SPEED_KMH,
+    COL_DEMAND_TORQUE_NM,
+    COL_INVERTER_TEMP_C,
+    COL_MEAS_SPEED_KMH,
+    COL_MEAS_TORQUE_NM,
+    COL_OCV_V,
+    COL_SOC,
+    COL_TIME_S,
+    COL_WINDING_TEMP_C,
 )
 
 #: Width of the zoomed window, s.
@@ -138,7 +152,7 @@ class RunPlots:
             return None
         fig, axes = ps.new_figure(5.4 * len(self.windows) + 1.0, len(self.windows), 1)
         notes = []
-        for ax, w in zip(axes[:, 0], self.windows):
+        for ax, w in zip(axes[:, 0], self.windows, strict=False):
             sl = self.window_slice(w, margin_s=2 * BAND_S)
             t = self.t[sl]
             demand, meas = self.col(COL_DEMAND_SPEED_KMH)[sl], self.col(COL_MEAS_SPEED_KMH)[sl]
@@ -199,9 +213,9 @@ class RunPlots:
         ps.save_svg(fig, self.dir / "torque.svg")
         return FigureSpec(
             "figures/torque.svg", "Motor torque, demand against measured",
-            f"Top: torque demand of the vehicle model, torque command sent (after the controller) "
-            f"and measured shaft torque over the zoom window of the speed figure, every sample. "
-            f"Bottom: torque error measured − demand over the whole run (min/max envelope).")
+            "Top: torque demand of the vehicle model, torque command sent (after the controller) "
+            "and measured shaft torque over the zoom window of the speed figure, every sample. "
+            "Bottom: torque error measured − demand over the whole run (min/max envelope).")
 
     def battery(self) -> FigureSpec:
         setup = self.record.setup

@@ -11,12 +11,16 @@ import numpy as np
 from edtest.constants import PCT_PER_UNIT
 from edtest.metrics.tracking import tracking_error
 from edtest.report import plotstyle as ps
-from edtest.report.plotstyle import FigureSpec
 from edtest.report.effmap import load_map, map_display_name, operating_grid, torque_envelope
 from edtest.report.formatting import fmt_num
+from edtest.report.plotstyle import FigureSpec
 from edtest.signals import (
-    COL_DC_POWER_W, COL_DEMAND_SPEED_KMH, COL_MEAS_SPEED_KMH, COL_MEAS_SPEED_RPM,
-    COL_MEAS_TORQUE_NM, COL_TIME_S,
+    COL_DC_POWER_W,
+    COL_DEMAND_SPEED_KMH,
+    COL_MEAS_SPEED_KMH,
+    COL_MEAS_SPEED_RPM,
+    COL_MEAS_TORQUE_NM,
+    COL_TIME_S,
 )
 
 if TYPE_CHECKING:

@@ -26,15 +26,15 @@ from typing import Any
 
 from edtest.checks.result import CheckResult
 from edtest.metrics import Metric
+from edtest.record import RunRecord
 from edtest.report import identity as idn
 from edtest.report.context import run_context
 from edtest.report.datafiles import write_mdf4, write_parquet
 from edtest.report.figures import RunPlots
-from edtest.report.plotstyle import FigureSpec
 from edtest.report.formatting import safe_filename
+from edtest.report.plotstyle import FigureSpec
 from edtest.report.render import render_html, render_pdf
 from edtest.report.summary import build_summary, write_summary
-from edtest.record import RunRecord
 
 #: What each file of the folder holds (for the report's file table).
 CONTENT = {

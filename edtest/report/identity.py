@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -133,7 +133,7 @@ def identity(record: RunRecord, plan: PlanCopy, generated_utc: datetime | None =
     Missing identity fields are ``""`` (the report prints "not recorded").
     """
     meta = record.meta
-    generated = generated_utc or datetime.now(timezone.utc)
+    generated = generated_utc or datetime.now(UTC)
     plan_name = _text(meta, "plan_name") or (Path(plan.name).stem if plan.name else "")
     return {
         "title": _text(meta, "title") or plan_name,
@@ -176,8 +176,8 @@ def parse_utc(text: str) -> datetime | None:
     except ValueError:
         return None
     if when.tzinfo is None:
-        return when.replace(tzinfo=timezone.utc)
-    return when.astimezone(timezone.utc)
+        return when.replace(tzinfo=UTC)
+    return when.astimezone(UTC)
 
 
 def readable_utc(text: str) -> str:
@@ -188,5 +188,5 @@ def readable_utc(text: str) -> str:
 
 def run_timestamp(meta: dict[str, Any]) -> str:
     """``YYYYmmdd-HHMMSS`` (UTC) of the run start from ``meta["started_utc"]``, else of now."""
-    when = parse_utc(str(meta.get("started_utc") or "")) or datetime.now(timezone.utc)
+    when = parse_utc(str(meta.get("started_utc") or "")) or datetime.now(UTC)
     return when.strftime("%Y%m%d-%H%M%S")

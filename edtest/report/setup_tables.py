@@ -137,7 +137,7 @@ def battery_table(setup: TestSetup) -> list[Row]:
 def ocv_rows(setup: TestSetup) -> list[tuple[float, float]]:
     """OCV(SOC) table as (SOC %, V) pairs."""
     b = setup.battery
-    return [(s * PCT_PER_UNIT, v) for s, v in zip(b.ocv_soc, b.ocv_v)]
+    return [(s * PCT_PER_UNIT, v) for s, v in zip(b.ocv_soc, b.ocv_v, strict=False)]
 
 
 def dyno_table(setup: TestSetup) -> list[Row]:

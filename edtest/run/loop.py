@@ -15,18 +15,18 @@ from __future__ import annotations
 import math
 import mmap
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
 from edtest.bench.base import Bench
-from edtest.run.block import run_block
 from edtest.control.monitor import stop_message
 from edtest.control.system import CP, CS, ControlSystem
 from edtest.errors import BenchError
 from edtest.params import Termination
 from edtest.record import STOP_TEXT, StopCode, StopReason
+from edtest.run.block import run_block
 from edtest.signals import N_CHANNELS
 
 #: Wall time a chunk may take before the loop stops lengthening chunks, s (fast benches only).

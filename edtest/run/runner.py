@@ -25,7 +25,6 @@ import numpy as np
 
 import edtest
 from edtest.bench.base import Bench
-from edtest.vectors import MEAS_TORQUE_NM
 from edtest.constants import J_PER_KWH, PCT_PER_UNIT, S_PER_H
 from edtest.control.preview import (
     D_BRAKE_POWER_W,
@@ -37,11 +36,12 @@ from edtest.control.preview import (
 )
 from edtest.control.system import ControlSystem, make_control
 from edtest.cycles import load_cycle
-from edtest.params import TestSetup, Termination
+from edtest.params import Termination, TestSetup
+from edtest.record import RunRecord, StopCode, StopReason
 from edtest.run.block import run_block
 from edtest.run.loop import Progress, drive_cycles, initial_recording
-from edtest.record import RunRecord, StopCode, StopReason
 from edtest.signals import COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM, COL_TIME_S, N_CHANNELS
+from edtest.vectors import MEAS_TORQUE_NM
 from edtest.vehicle import compute_demand, vehicle_speed_kmh
 
 #: Torque-step test: speed ramp rate, settling time before the step and after the return, s.
@@ -153,7 +153,7 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
     chunk_s
         Simulated (or real) time per ``run_block`` call, s: the progress and Ctrl-C granularity.
     """
-    started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     cycle = load_cycle(setup.cycle, speed_unit=setup.cycle_speed_unit)
     demand = compute_demand(cycle.resample(setup.control.dt_s), setup.vehicle, setup.conversion,
                             setup.eds)

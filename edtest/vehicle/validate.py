@@ -49,7 +49,7 @@ def validate_vehicle(vehicle: VehicleParams) -> None:
         raise InputError(
             f"expected as many distances as grades (at least one), got {len(grade.distance_m)} "
             f"distances and {n} grades", field=f"{p}.grade")
-    for i, (d, a) in enumerate(zip(grade.distance_m, grade.grade_rad)):
+    for i, (d, a) in enumerate(zip(grade.distance_m, grade.grade_rad, strict=False)):
         _check(d, f"{p}.grade.distance_m[{i}]", lambda x: x >= 0, "a distance >= 0 m")
         if i and _is_number(grade.distance_m[i - 1]) and d <= grade.distance_m[i - 1]:
             raise InputError(f"expected a distance > {grade.distance_m[i - 1]!r} m (increasing), "

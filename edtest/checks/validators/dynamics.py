@@ -45,7 +45,7 @@ class TorqueFluctuationParams(CheckParams):
         None, description="largest peak-to-peak torque ripple where the command is steady, N*m")
 
     @model_validator(mode="after")
-    def _a_limit(self) -> "TorqueFluctuationParams":
+    def _a_limit(self) -> TorqueFluctuationParams:
         if self.max_rms_nm is None and self.max_peak_to_peak_nm is None:
             raise ValueError("give max_rms_nm, max_peak_to_peak_nm or both")
         return self

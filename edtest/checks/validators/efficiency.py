@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from functools import partial
 from typing import Annotated, Literal
 
 from pydantic import Field
@@ -44,7 +45,7 @@ def efficiency_points(p: EfficiencyPointsParams, ctx: CheckContext) -> CheckResu
                          "passed": False, "reason": "not defined"})
             continue
         eff = ctx.cached(f"region:{point.speed_rpm}:{point.torque_nm}",
-                         lambda: region_efficiency_of(ctx.record, point.speed_rpm, point.torque_nm))
+                         partial(region_efficiency_of, ctx.record, point.speed_rpm, point.torque_nm))
         deviation = eff.efficiency_pct - road[name]
         reason = eff.reason
         if eff.ok and eff.time_s < p.min_time_s:

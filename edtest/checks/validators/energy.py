@@ -43,7 +43,7 @@ class RangeParams(CheckParams):
         False, description="judge the SOC-extrapolated range when the run stopped earlier")
 
     @model_validator(mode="after")
-    def _one_limit(self) -> "RangeParams":
+    def _one_limit(self) -> RangeParams:
         if (self.min_km is None) == (self.min_cycles is None):
             raise ValueError("give exactly one of min_km or min_cycles")
         return self

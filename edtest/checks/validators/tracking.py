@@ -88,7 +88,7 @@ class J2951Params(CheckParams):
         None, description="largest J2951 RMSSE, km/h")
 
     @model_validator(mode="after")
-    def _some_limit(self) -> "J2951Params":
+    def _some_limit(self) -> J2951Params:
         if self.limit_pct is None and not self.limits_pct and self.max_rmsse_kmh is None:
             raise ValueError("give limit_pct, limits_pct or max_rmsse_kmh")
         for name, (lo, hi) in self.limits_pct.items():
