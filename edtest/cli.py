@@ -7,6 +7,7 @@ Subcommands, each a thin adapter onto the stage that does the work::
     edtest plan validate testplans/ccbc_bus.yaml
     edtest plan schema
     edtest cycles            (the built-in cycle library with its statistics)
+    edtest sweep testplans/sweeps/bus_payload_ratio.yaml [--scheduler ADDRESS]
 
 Exit codes: 0 success, 1 a check failed or the run was aborted, 2 bad command line (argparse),
 4 bad input (plan, vehicle file, cycle, bench spec), with one line naming file, line and field.
@@ -126,6 +127,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="longest discharge that counts as a pulse, s (default 60)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead")
     p.set_defaults(func=_fit_battery)
+
+    from edtest.sweep.cli import add_parser as add_sweep
+
+    add_sweep(sub)
     return parser
 
 

@@ -8,6 +8,7 @@ pytest's collection, items, exit codes and terminal output.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -113,10 +114,17 @@ def execute_plan(plan: Plan, system: str | None, *, bench: BenchOptions, report_
     from edtest.metrics.core import compute_metrics
 
     run = PlanRun(plan, system, bench)
+    if plan.kind == "characterisation":
+        from edtest.session_characterisation import execute_characterisation
+
+        return execute_characterisation(run, report_root=report_root, pdf=pdf,
+                                        progress=progress)
     setup = plan.to_setup(system)
+    # one staging folder per process: parallel sessions (pytest -n) never remove another's
+    staging = None if report_root is None else report_root / f"can-logs-{os.getpid()}"
     try:
         record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
-                              log_dir=None if report_root is None else report_root / "can-logs")
+                              log_dir=staging)
         run.record = record
     except BenchConnectionError:
         raise
@@ -133,7 +141,8 @@ def execute_plan(plan: Plan, system: str | None, *, bench: BenchOptions, report_
     else:
         _write_report(run, record, report_root, pdf)
         try:  # the CAN log was moved into the run folder: drop the emptied staging folder
-            (report_root / "can-logs").rmdir()
+            if staging is not None:
+                staging.rmdir()
         except OSError:
             pass
     return run
@@ -220,6 +229,10 @@ def _record_of(run: PlanRun) -> RunRecord:
 
 def summary_lines(run: PlanRun) -> list[str]:
     """The summary of one run (format documented in :mod:`edtest.pytest_plugin`)."""
+    if run.plan.kind == "characterisation":
+        from edtest.session_characterisation import characterisation_summary
+
+        return characterisation_summary(run)
     plan, rec, m = run.plan, run.record, run.metrics
     label = plan.name + (f" [{run.system}]" if run.system else "")
     head = f"{label}: {plan.path} (sha256 {plan.sha256[:12]}) on bench {run.bench_spec}"

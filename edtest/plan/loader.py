@@ -203,11 +203,14 @@ def _validate_cycle(data: dict[str, Any], marks: Marks, plan: Path, files: dict[
             errors.append(PlanError(error.message, file=error.file, line=error.line, field=error.field))
 
 
-def _prepare(path: Path) -> tuple[dict[str, Any], PlanSource, list[PlanError]]:
+def _prepare(path: Path, overrides: tuple[dict[str, Any], Marks] | None = None
+             ) -> tuple[dict[str, Any], PlanSource, list[PlanError]]:
     """Read a plan, merge its vehicle file and systems, resolve files, validate its checks."""
     plan_file = read_yaml(path, what="plan")
     files: dict[str, Path] = {}
     data, marks = _with_vehicle_file(plan_file.data, plan_file.marks, path, files)
+    if overrides is not None:  # a sweep's variant: its values (and their marks) win
+        data, marks = merge(data, marks, overrides[0], overrides[1])
     data, marks = _with_systems(data, marks)
     errors: list[PlanError] = []
     _validate_cycle(data, marks, path, files, errors)
@@ -225,13 +228,31 @@ def _prepare(path: Path) -> tuple[dict[str, Any], PlanSource, list[PlanError]]:
     return data, source, errors
 
 
-def load_plan(path: str | Path) -> Plan:
+def _plan_kind(data: dict[str, Any], marks: Marks, plan: Path) -> tuple[Any, Callable[..., Any]]:
+    """The plan model and cross-check for ``kind:`` (``cycle`` when absent)."""
+    from edtest.plan.characterisation import CharacterisationPlan, characterisation_cross_check
+
+    kinds: dict[str, tuple[Any, Callable[..., Any]]] = {
+        "cycle": (Plan, cross_check),
+        "characterisation": (CharacterisationPlan, characterisation_cross_check)}
+    kind = data.get("kind", "cycle")
+    if kind not in kinds:
+        raise _error(f"unknown plan kind {kind!r}" + suggest(str(kind), kinds), marks, ("kind",),
+                     plan)
+    return kinds[kind]
+
+
+def load_plan(path: str | Path, overrides: tuple[dict[str, Any], Marks] | None = None) -> Plan:
     """Load, validate and cross-check a test plan.
 
     Parameters
     ----------
     path
         The plan YAML.
+    overrides
+        ``(data, marks)`` merged over the plan (after its vehicle file) before validation: a
+        sweep's variant. Errors in those values name the file and line their marks give, and
+        file paths among them resolve relative to that file.
 
     Returns
     -------
@@ -244,15 +265,16 @@ def load_plan(path: str | Path) -> Plan:
         One line per problem: ``plan.yaml:42 vehicle.curb_mass_kg: expected a number > 0, got -5``.
     """
     path = Path(path)
-    data, source, errors = _prepare(path)
-    plan: Plan | None = None
+    data, source, errors = _prepare(path, overrides)
+    model, checker = _plan_kind(data, source.marks, path)
+    plan: Any = None
     try:
-        plan = Plan.model_validate(data)
+        plan = model.model_validate(data)
     except ValidationError as exc:
-        errors.extend(from_validation_error(exc, Plan, data, source.marks, path))
+        errors.extend(from_validation_error(exc, model, data, source.marks, path))
     if plan is not None:
         plan._source = source
-        errors.extend(cross_check(plan, source.marks, path))
+        errors.extend(checker(plan, source.marks, path))
     raise_all(errors)
     assert plan is not None
     return plan

@@ -265,7 +265,7 @@ class ControlModel(Section):
         "the report's preview-against-no-preview figure and figures (one more cycle of bench time)")
 
 
-def section_of(cls: type, name: str, **extra: Any) -> type[Section]:
+def section_of(cls: type, name: str, **extra: Any) -> Any:  # a pydantic model class, built at runtime
     """The plan section of a parameter dataclass: one key per field declared with ``plan_key``.
 
     Key, type, bounds, description and whether the key may be left out all come from the field
@@ -286,11 +286,12 @@ def section_of(cls: type, name: str, **extra: Any) -> type[Section]:
     return create_model(name, __base__=Section, __doc__=cls.__doc__, **keys)
 
 
-#: Dynamometer system: frequency converter + dynamometer + reduction gearbox (DynoParams).
-DynoModel = section_of(DynoParams, "DynoModel")
+class DynoModel(section_of(DynoParams, "DynoModel")):  # type: ignore[misc]
+    """Dynamometer system: frequency converter + dynamometer + reduction gearbox (DynoParams)."""
 
-#: The simulated plant's own (true) delays (BenchDelays) and the dynamometer; sim bench only.
-PlantModel = section_of(BenchDelays, "PlantModel", dyno=(DynoModel, ...))
+
+class PlantModel(section_of(BenchDelays, "PlantModel", dyno=(DynoModel, ...))):  # type: ignore[misc]
+    """The simulated plant's own (true) delays (BenchDelays) and the dynamometer; sim bench only."""
 
 
 class TerminationModel(Section):
