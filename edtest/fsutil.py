@@ -126,7 +126,7 @@ def atomic_write_text(path: Path | str, text: str, *, encoding: str = "utf-8") -
 def mark_incomplete(folder: Path | str, reason: str) -> Path:
     """Write (or replace) the incomplete-run marker of ``folder`` with ``reason``."""
     doc = {"incomplete": True, "reason": reason,
-           "since_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+           "since_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
            "pid": os.getpid()}
     return atomic_write_text(Path(folder) / INCOMPLETE_MARKER,
                              json.dumps(doc, indent=2, ensure_ascii=True) + "\n")

@@ -14,11 +14,17 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from edtest.checks.registry import run_checks
 from edtest.checks.result import CheckResult
 from edtest.errors import BenchConnectionError
+
+if TYPE_CHECKING:
+    from edtest.metrics import Metric
+    from edtest.params import TestSetup
+    from edtest.plan import Plan
+    from edtest.record import RunRecord
 
 #: ``progress(cycle_index, soc, elapsed_s, eta_s)``, called between chunks of the run.
 ProgressFn = Callable[[int, float, float, float], None]
@@ -28,11 +34,11 @@ ProgressFn = Callable[[int, float, float, float], None]
 class PlanRun:
     """A plan's bench run (for one drive system) with its metrics, check results and report."""
 
-    plan: Any
+    plan: Plan
     system: str | None
     bench: BenchOptions
-    record: Any = None
-    metrics: dict[str, Any] = field(default_factory=dict)
+    record: RunRecord | None = None
+    metrics: dict[str, Metric] = field(default_factory=dict)
     results: list[CheckResult] = field(default_factory=list)
     report: Path | None = None
     report_error: str = ""  # why there is no report
@@ -94,8 +100,8 @@ def option_errors(bench: BenchOptions, report_dir: Path | None, *,
     return errors
 
 
-def run_on_bench(bench: BenchOptions, setup: Any, *, meta: dict[str, Any],
-                 progress: ProgressFn | None, log_dir: Path | None = None) -> Any:
+def run_on_bench(bench: BenchOptions, setup: TestSetup, *, meta: dict[str, Any],
+                 progress: ProgressFn | None, log_dir: Path | None = None) -> RunRecord:
     """Open the bench for ``setup`` and run the test on it; returns the RunRecord.
 
     A CAN bench logs its traffic into ``log_dir`` (the report then moves the log into the run
@@ -105,11 +111,11 @@ def run_on_bench(bench: BenchOptions, setup: Any, *, meta: dict[str, Any],
     from edtest.run.runner import run_test
 
     with open_bench(bench.spec, setup, log_dir=log_dir, profile=bench.profile,
-                    realtime=bench.realtime) as bench:
-        return run_test(setup, bench, meta=meta, progress=progress)
+                    realtime=bench.realtime) as opened:
+        return run_test(setup, opened, meta=meta, progress=progress)
 
 
-def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_root: Path | None,
+def execute_plan(plan: Plan, system: str | None, *, bench: BenchOptions, report_root: Path | None,
                  pdf: bool = True, progress: ProgressFn | None = None) -> PlanRun:
     """Run ``plan`` (drive system ``system`` of a comparison plan) on a bench, check, report.
 
@@ -145,28 +151,29 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
     # one staging folder per process: parallel sessions (pytest -n) never remove another's
     staging = None if report_root is None else report_root / f"can-logs-{os.getpid()}"
     try:
-        run.record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
-                                  log_dir=staging)
+        record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
+                              log_dir=staging)
+        run.record = record
     except BenchConnectionError:
         raise
     except (Exception, KeyboardInterrupt) as error:  # noqa: BLE001 - kept, so the checks fail
         run.error = error if isinstance(error, Exception) else RunAborted(_signal_text(error))
         return run
     try:
-        run.metrics = compute_metrics(run.record, **_segment_weighting(setup.cycle,
-                                                                       plan.cycle.vehicle_class))
-        if plan.control.compare_without_preview and not run.record.stop.aborted:
-            _baseline_without_preview(run, setup, progress)
-        run.results = run_checks(plan, run.record, run.metrics)
+        run.metrics = compute_metrics(record, **_segment_weighting(setup.cycle,
+                                                                   plan.cycle.vehicle_class))
+        if plan.control.compare_without_preview and not record.stop.aborted:
+            _baseline_without_preview(run, record, setup, progress)
+        run.results = run_checks(plan, record, run.metrics)
     except KeyboardInterrupt as interrupt:  # after the run: keep the record, say so, no checks
         run.error = RunAborted(f"{_signal_text(interrupt)} while computing the metrics and checks "
-                               f"(the run itself ended: {run.record.stop.message})")
+                               f"(the run itself ended: {record.stop.message})")
         _mark_aborted(run, interrupt, "metrics")
         return run
     if report_root is None:
         run.report_error = "not written (--no-report)"
     else:
-        _write_report(run, report_root, pdf)
+        _write_report(run, record, report_root, pdf)
         try:  # the CAN log was moved into the run folder: drop the emptied staging folder
             if staging is not None:
                 staging.rmdir()
@@ -175,7 +182,8 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
     return run
 
 
-def _baseline_without_preview(run: PlanRun, setup: Any, progress: ProgressFn | None) -> None:
+def _baseline_without_preview(run: PlanRun, record: RunRecord, setup: TestSetup,
+                              progress: ProgressFn | None) -> None:
     """Drive one cycle with controller ``none`` on the same bench, beside the plan's run.
 
     The record goes to ``extras["baseline_none"]`` (the report's preview-against-no-preview
@@ -194,9 +202,9 @@ def _baseline_without_preview(run: PlanRun, setup: Any, progress: ProgressFn | N
         base = run_on_bench(run.bench, base_setup, meta=run.plan.meta(run.system),
                             progress=progress)
     except Exception as error:  # noqa: BLE001 - the plan's own run stands; say why it is missing
-        run.record.extras["baseline_none_error"] = f"{type(error).__name__}: {error}"
+        record.extras["baseline_none_error"] = f"{type(error).__name__}: {error}"
         return
-    run.record.extras["baseline_none"] = base
+    record.extras["baseline_none"] = base
     rms_none = tracking_error(base["meas_speed_kmh"], base["demand_speed_kmh"]).rms
     rms_preview = run.metrics["speed_rms_kmh"].value
     run.metrics["speed_rms_no_preview_kmh"] = Metric(
@@ -207,23 +215,23 @@ def _baseline_without_preview(run: PlanRun, setup: Any, progress: ProgressFn | N
         "speed tracking RMS reduction of preview against no preview")
 
 
-def _segment_weighting(cycle: str, vehicle_class: str | None) -> dict[str, Any]:
+def _segment_weighting(cycle: str, vehicle_class: str | None) -> dict[str, Any]:  # kwargs
     """``segments=`` and ``segment_weights=`` for the metrics, when the plan weights its cycle
     (C-WTVC with a vehicle class); nothing otherwise."""
     from edtest.cycles import cycle_segments, find_builtin, segment_weights
 
     builtin = find_builtin(cycle)
     segments = cycle_segments(builtin.name) if builtin is not None else None
-    if not segments or vehicle_class is None:
+    if not segments or vehicle_class is None or builtin is None:
         return {}
     return {"segments": segments, "segment_weights": segment_weights(builtin.name, vehicle_class)}
 
 
-def _write_report(run: PlanRun, report_root: Path, pdf: bool) -> None:
+def _write_report(run: PlanRun, record: RunRecord, report_root: Path, pdf: bool) -> None:
     from edtest.report import write_run_folder
 
     try:
-        run.report = write_run_folder(run.record, run.metrics, run.results, plan_path=run.plan.path,
+        run.report = write_run_folder(record, run.metrics, run.results, plan_path=run.plan.path,
                                       plan_text=run.plan.text, out_root=report_root, pdf=pdf)
     except Exception as error:  # noqa: BLE001 - a report failure is shown, never hidden
         run.report_error = f"NOT WRITTEN: {type(error).__name__}: {error}"
@@ -249,9 +257,12 @@ def _mark_aborted(run: PlanRun, interrupt: BaseException, phase: str) -> None:
 
     from edtest.record import StopCode
 
-    stop = run.record.stop
+    record = run.record
+    if record is None:  # nothing was recorded: the error itself says why
+        return
+    stop = record.stop
     if not stop.aborted:
-        run.record.stop = replace(stop, code=StopCode.INTERRUPTED,
+        record.stop = replace(stop, code=StopCode.INTERRUPTED,
                                   message=f"{_signal_text(interrupt)} during the {phase} "
                                           f"(the run had ended: {stop.message})")
 
@@ -262,15 +273,21 @@ def write_comparison_report(runs: list[PlanRun], report_root: Path, pdf: bool = 
 
     plan = runs[0].plan
     order = plan.system_names
-    runs = sorted(runs, key=lambda r: order.index(r.system))
-    entries = [(r.system, r.record, r.metrics, r.results) for r in runs]
+    runs = sorted(runs, key=lambda r: order.index(str(r.system)))
     try:
+        entries = [(str(r.system), _record_of(r), r.metrics, r.results) for r in runs]
         folder = write_comparison(entries, out_root=report_root, plan_path=plan.path,
                                   plan_text=plan.text, pdf=pdf)
     except Exception as error:  # noqa: BLE001 - shown in the summary, and the session fails
         runs[0].report_failed = True
         return f"comparison report: NOT WRITTEN: {type(error).__name__}: {error}"
     return f"comparison report: {folder / 'comparison.html'}"
+
+
+def _record_of(run: PlanRun) -> RunRecord:
+    if run.record is None:
+        raise ValueError(f"drive system {run.system} has no run record ({run.error})")
+    return run.record
 
 
 def summary_lines(run: PlanRun) -> list[str]:
@@ -282,7 +299,7 @@ def summary_lines(run: PlanRun) -> list[str]:
     plan, rec, m = run.plan, run.record, run.metrics
     label = plan.name + (f" [{run.system}]" if run.system else "")
     head = f"{label}: {plan.path} (sha256 {plan.sha256[:12]}) on bench {run.bench_spec}"
-    if run.error is not None:
+    if run.error is not None or rec is None:
         return [head, f"  run failed: {run.error}"]
 
     def val(key: str, spec: str, scale: float = 1.0) -> str:
@@ -325,7 +342,7 @@ class ProgressLine:
     TTY_EVERY_S = 0.2  # redraw period on a terminal, s
     LINE_EVERY_S = 5.0  # period of a new line otherwise (CI logs), s
 
-    def __init__(self, label: str, setup: Any, write: Callable[[str, bool], None],
+    def __init__(self, label: str, setup: TestSetup, write: Callable[[str, bool], None],
                  tty: bool) -> None:
         self.label, self.setup, self.write, self.tty = label, setup, write, tty
         self.every_s = self.TTY_EVERY_S if tty else self.LINE_EVERY_S

@@ -43,13 +43,14 @@ LAYERS: dict[str, int] = {
     "emulator": 11,  # `python -m edtest.emulator` before it became edtest/emulate.py: a root
     "emulate": 11,  # `python -m edtest.emulate`: the emulator command (plan + bench), a root
     "run": 6,
+    "characterise": 7,  # the characterisation run (GB/T 18488 grid) and its analysis: above metrics
     "metrics": 7,
     "checks": 8,
     "report": 9,
     "plan": 10,
-    "fit": 10,
+    "fit": 10,  # identification tools (edtest fit-battery)
     # the composition root and its adapters
-    "session": 11, "cli": 11, "pytest_plugin": 11, "__main__": 11,
+    "session": 11, "cli": 11, "pytest_plugin": 11, "__main__": 11, "session_characterisation": 11,
     "sweep": 11,  # edtest sweep: variants of a plan through the session, on Dask
 }
 

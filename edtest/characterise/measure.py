@@ -80,7 +80,7 @@ def window_drift(rows: np.ndarray, limits: SettleLimits) -> Drift:
     names = ("speed", "torque", "DC power", "winding temperature")
     over = [name for name, v, lim in zip(names, spans + [winding],
                                          (limits.speed_rpm, limits.torque_nm, limits.dc_power_w,
-                                          limits.winding_k))
+                                          limits.winding_k), strict=False)
             if not v <= lim]  # NaN is never settled
     return Drift(spans[0], spans[1], spans[2], winding, ", ".join(over))
 

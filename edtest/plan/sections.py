@@ -11,8 +11,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Annotated, Any, Literal
 
-from pydantic import (BaseModel, ConfigDict, Field, ValidationInfo, create_model, field_validator,
-                      model_validator)
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, create_model, field_validator, model_validator
 
 from edtest.constants import G_STANDARD_MPS2
 from edtest.params import BenchDelays, DynoParams
@@ -39,7 +38,7 @@ class Section(BaseModel):
 
 
 def _increasing(values: list[float], what: str) -> None:
-    if any(b <= a for a, b in zip(values, values[1:])):
+    if any(b <= a for a, b in zip(values, values[1:], strict=False)):
         raise ValueError(f"{what} must increase strictly, got {values}")
 
 
@@ -81,7 +80,7 @@ class GradeProfileModel(Section):
     grade_pct: Annotated[list[Annotated[float, Field(ge=-100, le=100)]], Field(min_length=1)]
 
     @model_validator(mode="after")
-    def _same_length(self) -> "GradeProfileModel":
+    def _same_length(self) -> GradeProfileModel:
         if len(self.distance_m) != len(self.grade_pct):
             raise ValueError(f"distance_m has {len(self.distance_m)} points but grade_pct has "
                              f"{len(self.grade_pct)}")
@@ -104,7 +103,7 @@ class ConversionModel(Section):
     grade_profile: GradeProfileModel | None = None
 
     @model_validator(mode="after")
-    def _one_grade(self) -> "ConversionModel":
+    def _one_grade(self) -> ConversionModel:
         if (self.grade_pct is None) == (self.grade_profile is None):
             raise ValueError("give exactly one of grade_pct (constant) or grade_profile")
         return self
@@ -155,13 +154,53 @@ class OcvModel(Section):
     source: str = ""
 
     @model_validator(mode="after")
-    def _table(self) -> "OcvModel":
+    def _table(self) -> OcvModel:
         if len(self.soc_pct) != len(self.voltage_v):
             raise ValueError(f"soc_pct has {len(self.soc_pct)} points but voltage_v has "
                              f"{len(self.voltage_v)}")
         _increasing(self.soc_pct, "soc_pct")
-        if any(b < a for a, b in zip(self.voltage_v, self.voltage_v[1:])):
+        if any(b < a for a, b in zip(self.voltage_v, self.voltage_v[1:], strict=False)):
             raise ValueError("voltage_v must not fall as SOC rises")
+        return self
+
+
+class PackThermalModel(Section):
+    """Lumped pack temperature: C dT/dt = I^2 R0 + RC losses - (T - T_ambient) / R."""
+
+    heat_capacity_j_per_k: Positive
+    thermal_resistance_k_per_w: Positive
+    ambient_temp_c: float
+    initial_temp_c: float
+
+
+class TheveninModel(Section):
+    """Thevenin battery: OCV(SOC, T) and R0(SOC, T) tables, 1-3 RC pairs over SOC (fit-battery)."""
+
+    soc_pct: Annotated[list[Percent], Field(min_length=1)]
+    temp_c: Annotated[list[float], Field(min_length=1)] = Field(
+        description="temperature grid of ocv_v and r0_ohm, degC")
+    ocv_v: list[list[Positive]] | None = Field(
+        None, description="OCV[soc][temp], V (default: battery.ocv)")
+    r0_ohm: list[list[NonNegative]] = Field(description="R0[soc][temp], ohm")
+    r_ohm: list[Annotated[list[NonNegative], Field(min_length=1, max_length=3)]] = Field(
+        description="R of each RC pair [soc][pair], ohm")
+    tau_s: list[Annotated[list[Positive], Field(min_length=1, max_length=3)]] = Field(
+        description="time constant of each RC pair [soc][pair], s")
+    thermal: PackThermalModel | None = None
+
+    @model_validator(mode="after")
+    def _shapes(self) -> TheveninModel:
+        _increasing(self.soc_pct, "soc_pct")
+        _increasing(self.temp_c, "temp_c")
+        n, m = len(self.soc_pct), len(self.temp_c)
+        tables = {"r0_ohm": self.r0_ohm, "ocv_v": self.ocv_v}
+        for name, table in tables.items():
+            if table is not None and (len(table) != n or any(len(row) != m for row in table)):
+                raise ValueError(f"{name} must have {n} rows (soc_pct) of {m} values (temp_c)")
+        pairs = len(self.r_ohm[0]) if self.r_ohm else 0
+        for name, table in {"r_ohm": self.r_ohm, "tau_s": self.tau_s}.items():
+            if len(table) != n or any(len(row) != pairs for row in table):
+                raise ValueError(f"{name} must have {n} rows (soc_pct) of {pairs} values (pairs)")
         return self
 
 
@@ -178,9 +217,24 @@ class BatteryModel(Section):
     initial_soc_pct: Annotated[float, Field(gt=0, le=100)]
     min_voltage_v: Positive
     max_voltage_v: Positive
+    model: str = Field("rint", description="battery model the control system runs: rint, "
+                       "thevenin or an installed plug-in (edtest plugins)")
+    thevenin: TheveninModel | None = None
 
     @model_validator(mode="after")
-    def _window(self) -> "BatteryModel":
+    def _model(self) -> BatteryModel:
+        from edtest.plant.battery_models import MODEL_THEVENIN, battery_model
+
+        try:
+            spec = battery_model(self.model)
+        except KeyError as error:
+            raise ValueError(str(error).strip("'\"")) from None
+        if spec.code == MODEL_THEVENIN and self.thevenin is None:
+            raise ValueError(f"model {self.model} needs the thevenin tables (battery.thevenin)")
+        return self
+
+    @model_validator(mode="after")
+    def _window(self) -> BatteryModel:
         if self.min_voltage_v >= self.max_voltage_v:
             raise ValueError(f"min_voltage_v ({self.min_voltage_v:g} V) must be below "
                              f"max_voltage_v ({self.max_voltage_v:g} V)")
@@ -198,7 +252,7 @@ class CycleModel(Section):
         None, description="vehicle class for segment weighting (C-WTVC), e.g. heavy_truck")
 
     @model_validator(mode="after")
-    def _one_source(self) -> "CycleModel":
+    def _one_source(self) -> CycleModel:
         if (self.name is None) == (self.path is None):
             raise ValueError("give exactly one of name (built-in cycle) or path (CSV file)")
         return self
@@ -218,7 +272,7 @@ class ControlModel(Section):
         "the report's preview-against-no-preview figure and figures (one more cycle of bench time)")
 
 
-def section_of(cls: type, name: str, **extra: Any) -> type[Section]:
+def section_of(cls: type, name: str, **extra: Any) -> Any:  # a pydantic model class, built at runtime
     """The plan section of a parameter dataclass: one key per field declared with ``plan_key``.
 
     Key, type, bounds, description and whether the key may be left out all come from the field
@@ -239,11 +293,12 @@ def section_of(cls: type, name: str, **extra: Any) -> type[Section]:
     return create_model(name, __base__=Section, __doc__=cls.__doc__, **keys)
 
 
-#: Dynamometer system: frequency converter + dynamometer + reduction gearbox (DynoParams).
-DynoModel = section_of(DynoParams, "DynoModel")
+class DynoModel(section_of(DynoParams, "DynoModel")):  # type: ignore[misc]
+    """Dynamometer system: frequency converter + dynamometer + reduction gearbox (DynoParams)."""
 
-#: The simulated plant's own (true) delays (BenchDelays) and the dynamometer; sim bench only.
-PlantModel = section_of(BenchDelays, "PlantModel", dyno=(DynoModel, ...))
+
+class PlantModel(section_of(BenchDelays, "PlantModel", dyno=(DynoModel, ...))):  # type: ignore[misc]
+    """The simulated plant's own (true) delays (BenchDelays) and the dynamometer; sim bench only."""
 
 
 class TerminationModel(Section):
@@ -277,7 +332,7 @@ class TorqueStepModel(Section):
     hold_s: Positive
 
     @model_validator(mode="after")
-    def _a_step(self) -> "TorqueStepModel":
+    def _a_step(self) -> TorqueStepModel:
         if self.from_torque_nm == self.to_torque_nm:
             raise ValueError("from_torque_nm and to_torque_nm are equal: no step")
         return self
@@ -293,7 +348,7 @@ class OperatingPointModel(Section):
     torque_nm: Range2
 
     @model_validator(mode="after")
-    def _ranges(self) -> "OperatingPointModel":
+    def _ranges(self) -> OperatingPointModel:
         _range(self.speed_rpm, "speed_rpm")
         _range(self.torque_nm, "torque_nm")
         if self.speed_rpm[0] < 0:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 from pydantic import BaseModel
 
@@ -24,8 +24,10 @@ from edtest.params import (
     EdsParams,
     GradeProfile,
     Limits,
-    TestSetup,
+    PackThermal,
     Termination,
+    TestSetup,
+    TheveninParams,
     TorqueStep,
     VehicleParams,
 )
@@ -36,6 +38,7 @@ from edtest.plan.sections import (
     EdsModel,
     LimitsModel,
     PlantModel,
+    TheveninModel,
     VehicleModel,
 )
 
@@ -48,7 +51,7 @@ R = TypeVar("R")
 
 def record_of(cls: type[R], section: BaseModel) -> R:
     """The parameter record of a section generated from it (``sections.section_of``): same keys."""
-    keys = {f.name for f in dataclasses.fields(cls)} & set(type(section).model_fields)
+    keys = {f.name for f in dataclasses.fields(cast(Any, cls))} & set(type(section).model_fields)
     return cls(**{k: getattr(section, k) for k in keys})
 
 
@@ -131,7 +134,20 @@ def battery_params(battery: BatteryModel) -> BatteryParams:
         initial_soc=battery.initial_soc_pct / PCT_PER_UNIT,
         min_voltage_v=battery.min_voltage_v,
         max_voltage_v=battery.max_voltage_v,
+        model=battery.model,
+        thevenin=None if battery.thevenin is None else thevenin_params(battery.thevenin),
     )
+
+
+def thevenin_params(th: TheveninModel) -> TheveninParams:
+    """The Thevenin tables (% -> fraction)."""
+    thermal = None if th.thermal is None else record_of(PackThermal, th.thermal)
+    rows = tuple
+    return TheveninParams(
+        soc=tuple(s / PCT_PER_UNIT for s in th.soc_pct), temp_c=tuple(th.temp_c),
+        r0_ohm=rows(tuple(r) for r in th.r0_ohm), r_ohm=rows(tuple(r) for r in th.r_ohm),
+        tau_s=rows(tuple(r) for r in th.tau_s),
+        ocv_v=None if th.ocv_v is None else rows(tuple(r) for r in th.ocv_v), thermal=thermal)
 
 
 def dyno_params(plant: PlantModel) -> DynoParams:
@@ -149,7 +165,7 @@ def limit_params(lim: LimitsModel) -> Limits:
     return record_of(Limits, lim)
 
 
-def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup:
+def build_setup(plan: Plan, eds: EdsModel, control: ControlModel) -> TestSetup:
     """The whole :class:`~edtest.params.TestSetup` of a plan, for one drive system."""
     c, p = control, plan.plant
     t, lim, step = plan.termination, plan.limits, plan.torque_step

@@ -68,7 +68,7 @@ def point_rows(rec: CharRecord, a: Analysis) -> list[dict[str, Any]]:
     """Every map point for the report's table and points.csv."""
     declared: dict[int, tuple[float, float]] = {}
     for v in a.voltages:
-        for p, d, dec in zip(v.points, v.declared_diff_pts, v.declared_pts):
+        for p, d, dec in zip(v.points, v.declared_diff_pts, v.declared_pts, strict=False):
             declared[p.point.index] = (float(dec), float(d))
     out = []
     for r in rec.points:
@@ -127,7 +127,7 @@ def _data_files(folder: Path, rec: CharRecord, a: Analysis, rows: list[dict[str,
                                 [[i + 1, c.power_w / W_PER_KW, c.held, t, tw, ti, p / W_PER_KW]
                                  for i, c in enumerate(rec.continuous)
                                  for t, tw, ti, p in zip(c.time_s, c.winding_c, c.inverter_c,
-                                                         c.power_w_trace)]))
+                                                         c.power_w_trace, strict=False)]))
     if rec.n_steps:
         as_run = RunRecord(setup=rec.setup, data=rec.data, dt_s=rec.dt_s, stop=rec.stop,
                            cycles_completed=0, meta=rec.meta)

@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from edtest.checks.result import CheckResult
-from edtest.metrics import Metric
 from edtest.fsutil import atomic_write_text
+from edtest.metrics import Metric
 
 SCHEMA = "edtest.summary/1"
 

@@ -71,7 +71,7 @@ def pareto_front(frame: pd.DataFrame, minimise: str = CONSUMPTION, maximise: str
     rows = rows[np.isfinite(rows[minimise]) & np.isfinite(rows[maximise])]
     rows = rows.sort_values([minimise, maximise], ascending=[True, False])
     keep, best = [], -math.inf
-    for idx, value in zip(rows.index, rows[maximise]):
+    for idx, value in zip(rows.index, rows[maximise], strict=False):
         if value > best:  # strictly longer range than every variant using less energy
             keep.append(idx)
             best = value

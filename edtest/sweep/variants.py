@@ -57,8 +57,8 @@ def design_points(sweep: Sweep) -> list[tuple[dict[str, Scalar], dict[str, int |
     if sweep.model.design == "grid":
         out: list[tuple[dict[str, Scalar], dict[str, int | None]]] = []
         for combo in itertools.product(*(range(len(p.values)) for p in params)):
-            out.append(({p.name: p.values[i] for p, i in zip(params, combo)},
-                        {p.name: i for p, i in zip(params, combo)}))
+            out.append(({p.name: p.values[i] for p, i in zip(params, combo, strict=False)},
+                        {p.name: i for p, i in zip(params, combo, strict=False)}))
         return out
     return _latin_hypercube(params, int(sweep.model.samples or 1), int(sweep.model.seed or 0))
 
@@ -74,7 +74,7 @@ def _latin_hypercube(params: list[Parameter], n: int, seed: int
     for row in unit:
         values: dict[str, Scalar] = {}
         index: dict[str, int | None] = {}
-        for p, u in zip(params, row):
+        for p, u in zip(params, row, strict=False):
             if p.interval is not None:
                 low, high = p.interval
                 values[p.name] = _number(low + float(u) * (high - low), p.integer)
