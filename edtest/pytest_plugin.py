@@ -24,7 +24,7 @@ How it fits pytest (public API only, after pytest's "non-python tests" example):
 The terminal summary (section ``edtest``), per run::
 
     <plan>[ [<system>]]: <plan file> (sha256 <12 hex>) on bench <spec>
-      stop: [ABORTED: ]<stop message> after <n> cycle(s), <km> km, <s> s
+      stop: [ABORTED: ]<stop message>; <n> whole cycles[, stopped <s> s into cycle <k>], <km> km, <s> s
       energy <x> kWh/100 km (DC side), regen <x> %, final SOC <x> %
       speed tracking RMS <x> km/h, in band <x> %
       checks: <p> passed, <f> failed[ (<failed names>)]

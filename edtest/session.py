@@ -216,13 +216,15 @@ def summary_lines(run: PlanRun) -> list[str]:
         v = m[key].value if key in m else math.nan
         return "n/a" if not math.isfinite(v) else format(v * scale, spec)
 
+    from edtest.report.identity import cycles_text
+
     failed = [r.name for r in run.results if not r.passed]
     passed = len(run.results) - len(failed)
     stop = rec.stop
     lines = [
         head,
-        f"  stop: {'ABORTED: ' if stop.aborted else ''}{stop.message} after {rec.cycles_completed} "
-        f"cycle(s), {val('distance_km', '.1f')} km, {val('duration_s', '.0f')} s",
+        f"  stop: {'ABORTED: ' if stop.aborted else ''}{stop.message}; {cycles_text(rec)}, "
+        f"{val('distance_km', '.1f')} km, {val('duration_s', '.0f')} s",
         f"  energy {val('consumption_kwh_per_100km', '.1f')} kWh/100 km (DC side), regen "
         f"{val('regen_share_pct', '.1f')} %, final SOC {val('soc_final', '.1f', 100.0)} %",
         f"  speed tracking RMS {val('speed_rms_kmh', '.4g')} km/h, in band "

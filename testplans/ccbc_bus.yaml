@@ -115,7 +115,7 @@ checks:
   - name: energy_consumption
     type: energy_consumption
     description: "DC-side energy consumption over the whole run"
-    # DESIGN.md: a 17 t bus needs roughly 1 kWh/km; ceiling +30 % (no HVAC on the bench)
+    # README.md, "Physics notes": a 17 t bus needs well under 1 kWh/km for traction; 1.3 kWh/km as the ceiling (no HVAC on the bench)
     max_kwh_per_100km: 130
   - name: range_to_20pct
     type: range

@@ -79,7 +79,7 @@ checks:
     max_rmsse_kmh: 0.8         # WLTP-18-06e proposed RMSSE < 0.8 km/h
   - name: energy_consumption
     type: energy_consumption
-    # DESIGN.md: a 17 t bus needs roughly 1 kWh/km; ceiling +30 % (no HVAC on the bench)
+    # README.md, "Physics notes": a 17 t bus needs well under 1 kWh/km for traction; 1.3 kWh/km as the ceiling (no HVAC on the bench)
     max_kwh_per_100km: 130
   - name: torque_response
     type: torque_response

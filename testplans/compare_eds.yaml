@@ -106,7 +106,7 @@ checks:
     max_kmh: 1.0               # half the +/-2 km/h band
   - name: energy_consumption
     type: energy_consumption
-    # DESIGN.md: a 17 t bus needs roughly 1 kWh/km; ceiling +30 % (no HVAC on the bench)
+    # README.md, "Physics notes": a 17 t bus needs well under 1 kWh/km for traction; 1.3 kWh/km as the ceiling (no HVAC on the bench)
     max_kwh_per_100km: 130
   - name: torque_response
     type: torque_response

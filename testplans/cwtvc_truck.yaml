@@ -67,7 +67,7 @@ checks:
     max_kmh: 1.0               # half the +/-2 km/h band
   - name: energy_consumption
     type: energy_consumption
-    # our ceiling: as the bus plans (DESIGN.md ~1 kWh/km for 17 t, + 30 %), for 18.6 t
+    # our ceiling: as the bus plans (README.md "Physics notes": well under 1 kWh/km for 17 t; ceiling 1.3 kWh/km), for 18.6 t
     max_kwh_per_100km: 130
   - name: weighted_consumption
     type: cwtvc_weighted_consumption

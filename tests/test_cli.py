@@ -53,7 +53,7 @@ def test_run_a_plan_without_pytest(tmp_path: Path, capsys: pytest.CaptureFixture
     code = main(["run", str(plan), "--bench", "sim", "--report-dir", str(tmp_path / "r"), "--no-pdf"])
     out = capsys.readouterr().out
     assert code == 0, out
-    assert "stop: cycle count reached" in out and "after 1 cycle(s)" in out
+    assert "stop: cycle count reached" in out and "; 1 whole cycle," in out
     assert "checks: 10 passed, 0 failed" in out
     (folder,) = (tmp_path / "r").iterdir()
     assert (folder / "report.html").is_file() and (folder / "summary.json").is_file()

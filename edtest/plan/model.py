@@ -171,6 +171,8 @@ class Plan(Section):
             "vehicle_name": self.vehicle.name, "eds_name": self.eds_for(system).name,
             "regen_rule": self.conversion.regen_rule, "controller": self.control.mode,
         }
+        if self.report.zoom_window_s is not None:  # the report's zoomed figures (cycle time, s)
+            meta["zoom_window_s"] = [float(v) for v in self.report.zoom_window_s]
         if system is not None:
             meta["system"] = system
         if src:

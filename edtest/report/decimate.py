@@ -44,7 +44,8 @@ def minmax_envelope(
     return t[idx], y[idx]
 
 
-def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS) -> np.ndarray:
+def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS,
+                     columns: list[int] | None = None) -> np.ndarray:
     """Sample indices of the min/max envelope of every column of ``data`` at once.
 
     Parameters
@@ -53,6 +54,9 @@ def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS) -> np.n
         Samples [n, k] (a run record's row-major array: read once, in cache-sized chunks).
     n_buckets
         Buckets per column.
+    columns
+        Only these columns of ``data`` (taken chunk by chunk: no copy of the whole columns);
+        the result's columns are in this order.
 
     Returns
     -------
@@ -61,7 +65,12 @@ def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS) -> np.n
         the tail bucket's, then the last index (repeats possible). For ``n <= 2 * n_buckets``
         every index.
     """
-    n, k = data.shape
+    n = data.shape[0]
+    k = data.shape[1] if columns is None else len(columns)
+
+    def rows(a: int, b: int) -> np.ndarray:
+        return data[a:b] if columns is None else data[a:b][:, columns]
+
     if n <= 2 * n_buckets or n_buckets < 1:
         return np.repeat(np.arange(n)[:, None], k, axis=1)
     size = -(-n // n_buckets)  # ceil
@@ -70,10 +79,10 @@ def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS) -> np.n
     step = max(1, (1 << 21) // (size * k))  # ~16 MB of record per chunk
     for b0 in range(0, n_full, step):
         b1 = min(b0 + step, n_full)
-        parts.append(_extremes(data[b0 * size:b1 * size].reshape(b1 - b0, size, k), b0 * size,
-                               size))
+        parts.append(_extremes(rows(b0 * size, b1 * size).reshape(b1 - b0, size, k),
+                               b0 * size, size))
     if n_full * size < n:  # the tail bucket
-        tail = data[n_full * size:]
+        tail = rows(n_full * size, n)
         parts.append(_extremes(tail[None], n_full * size, tail.shape[0]))
     parts.append(np.full((1, k), n - 1, np.int64))
     return np.concatenate(parts)

@@ -37,13 +37,16 @@ def map_path(eds: EdsParams) -> Path:
 
 
 def map_display_name(eds: EdsParams) -> str:
-    """The map file as a reader should see it: relative to the edtest package when inside it."""
+    """The map file as a reader should see it, never an absolute path of the machine that ran:
+    ``edtest/...`` inside the edtest package, a relative path as the plan gives it, else the
+    file's name."""
     path = map_path(eds)
     package = Path(edtest.__file__).resolve().parent
     try:
         return "edtest/" + path.resolve().relative_to(package).as_posix()
     except ValueError:
-        return str(eds.efficiency_map_file)
+        given = Path(str(eds.efficiency_map_file))
+        return given.name if given.is_absolute() else given.as_posix()
 
 
 def load_map(eds: EdsParams) -> tuple[MapGrid | None, str]:

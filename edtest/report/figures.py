@@ -1,8 +1,11 @@
 """The run report's figures, as SVG files under ``figures/``.
 
-Whole-run plots are drawn from min/max envelopes (:mod:`edtest.report.decimate`), so a
-four-million-sample depletion run plots in well under a second and its spikes stay visible;
-zoomed windows are drawn at full rate. Every figure returns a :class:`FigureSpec` with the caption
+A depletion run is shown cycle by cycle (:mod:`edtest.report.figures_cycles`: per-cycle trends
+and the first, middle and last cycle overlaid); only SOC, battery and temperatures are drawn over
+the whole run, from min/max envelopes (:mod:`edtest.report.decimate`), so a five-million-sample
+run plots in well under a second and its spikes stay visible. Zoomed windows (the plan's
+``report.zoom_window_s``) are drawn from every sample, with the limited stretches (status bits)
+shaded. Every figure returns a :class:`FigureSpec` with the caption
 the report prints under it.
 """
 
@@ -15,18 +18,21 @@ from typing import Any
 
 import numpy as np
 
+from edtest.checks.result import CheckResult
 from edtest.constants import PCT_PER_UNIT
 from edtest.metrics.tracking import tolerance_band
 from edtest.report import plotstyle as ps
+from edtest.report.cyclestats import STEP_NM, Span, cycle_stats, limited_spans, spans_text
+from edtest.report.figures_cycles import overlay_figure, trends_figure
 from edtest.report.figures_more import more_figures
-from edtest.report.plotstyle import FigureSpec
+from edtest.report.plotstyle import FigureSpec, legend_above, pad_ylim
 from edtest.report.decimate import (
     DEFAULT_BUCKETS, band_buckets, busiest_window, envelope_indices, minmax_envelope,
 )
 from edtest.report.formatting import fmt_num
 from edtest.run.record import RunRecord
 from edtest.signals import (
-    COL_CMD_TORQUE_NM, COL_CYCLE_INDEX, COL_DC_CURRENT_A, COL_DC_VOLTAGE_V, COL_DEMAND_SPEED_KMH,
+    COL_CMD_TORQUE_NM, COL_CYCLE_INDEX, COL_CYCLE_TIME_S, COL_DC_CURRENT_A, COL_DC_VOLTAGE_V, COL_DEMAND_SPEED_KMH,
     COL_DEMAND_TORQUE_NM, COL_INVERTER_TEMP_C, COL_MEAS_SPEED_KMH, COL_MEAS_TORQUE_NM, COL_OCV_V,
     COL_SOC, COL_TIME_S, COL_WINDING_TEMP_C,
 )
@@ -49,30 +55,41 @@ class Window:
 
 
 class RunPlots:
-    """Builds the figures of one run record into ``folder / "figures"``."""
+    """Builds the figures of one run record into ``folder / "figures"``.
 
-    def __init__(self, record: RunRecord, folder: Path) -> None:
+    The full-rate record is reduced once, here, and shared by every figure: the per-cycle
+    figures (:func:`~edtest.report.cyclestats.cycle_stats`) and the min/max envelope of the
+    whole-run channels.
+    """
+
+    #: Channels drawn over the whole run (their envelope is computed once, together).
+    WHOLE_RUN = (COL_SOC, COL_DC_VOLTAGE_V, COL_OCV_V, COL_DC_CURRENT_A, COL_WINDING_TEMP_C,
+                 COL_INVERTER_TEMP_C)
+
+    def __init__(self, record: RunRecord, folder: Path,
+                 results: list[CheckResult] | None = None) -> None:
         self.record = record
+        self.results = results or []
         self.dir = folder / "figures"
         self.t = record.data[:, COL_TIME_S]
         self.ax = ps.time_axis(record.duration_s)
         self.cycle = record.data[:, COL_CYCLE_INDEX]
+        self.stats = cycle_stats(record)
+        self.zoom_requested = _zoom_request(record.meta)
         self.windows = self._zoom_windows()
         self.bucket_s = record.duration_s / DEFAULT_BUCKETS
-        self._idx = envelope_indices(record.data, DEFAULT_BUCKETS)  # every channel, one pass
+        cols = list(self.WHOLE_RUN)
+        idx = envelope_indices(record.data, DEFAULT_BUCKETS, cols)  # one pass, six channels
+        self._idx = {c: idx[:, k] for k, c in enumerate(cols)}
 
     # -- helpers -------------------------------------------------------------------------------
     def col(self, c: int) -> np.ndarray:
         return self.record.data[:, c]
 
-    def env(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Min/max envelope of a derived series (e.g. an error), time in the axis unit."""
-        t, y = minmax_envelope(self.t, values)
-        return self.ax(t), y
-
     def cenv(self, c: int, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-        """Min/max envelope of recorded channel ``c`` (times ``scale`` > 0)."""
-        idx = self._idx[:, c]
+        """Min/max envelope of whole-run channel ``c`` (times ``scale`` > 0), time in the axis
+        unit."""
+        idx = self._idx[c]
         return self.ax(self.t[idx]), self.record.data[idx, c] * scale
 
     @staticmethod
@@ -81,22 +98,37 @@ class RunPlots:
         return minmax_envelope(t, values, ZOOM_BUCKETS)
 
     def _zoom_windows(self) -> list[Window]:
-        """The busiest 60 s of the first cycle, and the same cycle time in the last full one."""
-        if self.record.n_steps < 3:
+        """The plan's ``report.zoom_window_s`` (cycle time) in the first cycle and in the last
+        whole cycle; without it, the busiest 60 s of the first cycle."""
+        st = self.stats
+        if self.record.n_steps < 3 or len(st) == 0:
             return []
-        first = self.cycle == self.cycle[0]
-        t_first = self.t[first]
-        t0, t1 = busiest_window(self.t, self.col(COL_DEMAND_SPEED_KMH), ZOOM_S,
-                                start_s=float(t_first[0]), end_s=float(t_first[-1]))
-        wins = [Window(t0, t1, int(self.cycle[0]))]
-        offset = t0 - float(t_first[0])
-        for k in np.unique(self.cycle)[::-1]:
-            if int(k) == wins[0].cycle_index:
-                break
-            tk = self.t[self.cycle == k]
-            if tk.size and tk[0] + offset + (t1 - t0) <= tk[-1]:
-                wins.append(Window(float(tk[0] + offset), float(tk[0] + offset + t1 - t0), int(k)))
-                break
+        t_cyc = self.col(COL_CYCLE_TIME_S)
+
+        def window(pos: int, c0: float, c1: float) -> Window | None:
+            i0, i1 = int(st.start[pos]), int(st.stop[pos])
+            tc = t_cyc[i0:i1]
+            if tc.size < 2 or c0 >= float(tc[-1]):
+                return None
+            base = float(self.t[i0] - tc[0])
+            return Window(base + max(c0, float(tc[0])), base + min(c1, float(tc[-1])),
+                          int(st.number[pos]) - 1)
+
+        if self.zoom_requested is not None:
+            c0, c1 = self.zoom_requested
+        else:
+            i0, i1 = int(st.start[0]), int(st.stop[0])
+            t0, t1 = busiest_window(self.t[i0:i1], self.col(COL_DEMAND_SPEED_KMH)[i0:i1],
+                                    ZOOM_S, start_s=float(self.t[i0]),
+                                    end_s=float(self.t[i1 - 1]))
+            base = float(self.t[i0] - t_cyc[i0])
+            c0, c1 = t0 - base, t1 - base
+        wins = [w for w in [window(0, c0, c1)] if w is not None]
+        whole = np.flatnonzero(st.complete)
+        if wins and whole.size and int(whole[-1]) > 0:
+            last = window(int(whole[-1]), c0, c1)
+            if last is not None:
+                wins.append(last)
         return wins
 
     def window_slice(self, w: Window, margin_s: float = 0.0) -> slice:
@@ -107,37 +139,34 @@ class RunPlots:
     def _limit(self, ax: Any, y: float, text: str, color: str = ps.VERMILION) -> None:
         ax.axhline(y, color=color, lw=0.9, ls="--", label=text)
 
-    # -- the figures ---------------------------------------------------------------------------
-    def speed_run(self) -> FigureSpec:
-        demand, meas = self.col(COL_DEMAND_SPEED_KMH), self.col(COL_MEAS_SPEED_KMH)
-        fig, axes = ps.new_figure(10.0, 2, 1, sharex=True, height_ratios=[3, 2])
-        a, b = axes[0, 0], axes[1, 0]
-        a.plot(*self.cenv(COL_DEMAND_SPEED_KMH), color=ps.DEMAND_COLOR, lw=0.8,
-               label="demand (cycle)")
-        a.plot(*self.cenv(COL_MEAS_SPEED_KMH), color=ps.BLUE, lw=0.8, alpha=0.85, label="measured")
-        a.set_ylabel("Vehicle speed (km/h)")
-        a.legend(loc="upper right", ncols=2)
-        b.plot(*self.env(meas - demand), color=ps.BLUE, lw=0.8, label="measured − demand")
-        self._limit(b, BAND_KMH, "±2 km/h")
-        b.axhline(-BAND_KMH, color=ps.VERMILION, lw=0.9, ls="--")
-        b.set_ylabel("Speed error (km/h)")
-        b.set_xlabel(self.ax.label)
-        b.legend(loc="upper right", ncols=2)
-        ps.save_svg(fig, self.dir / "speed_run.svg")
-        n_cyc = int(np.unique(self.cycle).size)
-        return FigureSpec(
-            "figures/speed_run.svg", "Vehicle speed, whole run",
-            f"Cycle demand and measured vehicle speed over the whole run ({n_cyc} cycles "
-            f"driven, {fmt_num(self.record.duration_s)} s), top; speed error measured − demand, "
-            f"bottom, with ±{BAND_KMH:g} km/h dashed. Each plotted point pair is the minimum and "
-            f"maximum of about {fmt_num(self.bucket_s, 3)} s of samples (min/max envelope), so "
-            f"short spikes remain visible.")
+    def shade(self, ax: Any, sl: slice, seen: set[str]) -> list[Span]:
+        """Shade the limited stretches (status bits) of samples ``sl``; returns them."""
+        spans = limited_spans(self.record, sl, self.t[sl])
+        for sp in spans:
+            ax.axvspan(sp.t0_s, sp.t1_s, color=sp.color, alpha=0.28, lw=0,
+                       label=None if sp.name in seen else sp.name)
+            seen.add(sp.name)
+        return spans
 
+    def _window_title(self, ax: Any, w: Window) -> None:
+        c0 = w.t0_s - float(self.t[int(self.stats.start[self.stats.index_of(w.cycle_index + 1)])])
+        ax.set_title(f"Cycle {w.cycle_index + 1}: cycle time {c0:.0f}–{c0 + w.t1_s - w.t0_s:.0f} s"
+                     f" (run time {w.t0_s:.0f}–{w.t1_s:.0f} s)", loc="left")
+
+    def _zoom_text(self) -> str:
+        which = "the first cycle" + (" and the same stretch of the last whole cycle"
+                                    if len(self.windows) > 1 else "")
+        if self.zoom_requested is not None:
+            c0, c1 = self.zoom_requested
+            return (f"cycle time {c0:g}–{c1:g} s (the plan's report.zoom_window_s) of {which}")
+        return f"{ZOOM_S:g} s of {which} (the stretch with the most speed change)"
+
+    # -- the figures ---------------------------------------------------------------------------
     def speed_zoom(self) -> FigureSpec | None:
         if not self.windows:
             return None
-        fig, axes = ps.new_figure(5.4 * len(self.windows) + 1.0, len(self.windows), 1)
-        notes = []
+        fig, axes = ps.new_figure(5.8 * len(self.windows) + 1.6, len(self.windows), 1)
+        notes, seen, all_spans = [], set(), []
         for ax, w in zip(axes[:, 0], self.windows):
             sl = self.window_slice(w, margin_s=2 * BAND_S)
             t = self.t[sl]
@@ -150,74 +179,87 @@ class RunPlots:
                             color=ps.GREEN, alpha=0.22, lw=0, label="tolerance band ±2 km/h, ±1 s")
             ax.plot(*self.zenv(tv, demand[view]), color=ps.DEMAND_COLOR, lw=2.2, alpha=0.55,
                     label="demand (cycle)")
-            ax.plot(*self.zenv(tv, meas[view]), color=ps.BLUE, lw=1.1, label="measured")
+            ax.plot(*self.zenv(tv, meas[view]), color=ps.BLUE, lw=1.0, label="measured")
             out = view & ((meas < lower) | (meas > upper))
             if out.any():
                 ax.plot(t[out], meas[out], ls="none", marker="o", ms=2.5, color=ps.VERMILION,
                         label="outside the band")
             ax.set_xlim(w.t0_s, w.t1_s)
             ax.set_ylabel("Vehicle speed (km/h)")
-            ax.set_title(f"Cycle {w.cycle_index + 1}, run time {w.t0_s:.0f}–{w.t1_s:.0f} s",
-                         loc="left")
-            ax.legend(loc="upper right", fontsize=8.0)
+            self._window_title(ax, w)
+            pad_ylim(ax)
             notes.append(f"cycle {w.cycle_index + 1}: {int(out.sum())} of {int(view.sum())} "
                          f"samples outside")
+        legend_above(axes[0, 0], ncols=4)
         axes[-1, 0].set_xlabel("Run time (s)")
         ps.save_svg(fig, self.dir / "speed_zoom.svg")
-        which = "the first cycle" + (" and the same stretch of the last full cycle"
-                                    if len(self.windows) > 1 else "")
         return FigureSpec(
             "figures/speed_zoom.svg", "Vehicle speed, zoomed, with the tolerance band",
-            f"{ZOOM_S:g} s of {which} (the stretch with the most speed change), every sample: "
-            f"demand, measured speed and the tolerance band (±{BAND_KMH:g} km/h around the trace "
-            f"min/max within ±{BAND_S:g} s). Samples outside the band in red ({'; '.join(notes)}).")
+            f"{self._zoom_text()[:1].upper()}{self._zoom_text()[1:]}, every sample: demand, "
+            f"measured speed and the tolerance band (±{BAND_KMH:g} km/h around the trace "
+            f"min/max within ±{BAND_S:g} s). Look for the measured trace leaving the green band: "
+            f"samples outside it are marked red ({'; '.join(notes)}).")
 
     def torque(self) -> FigureSpec | None:
         if not self.windows:
             return None
-        w = self.windows[0]
-        sl = self.window_slice(w)
-        fig, axes = ps.new_figure(10.0, 2, 1, height_ratios=[3, 2])
-        a, b = axes[0, 0], axes[1, 0]
-        t = self.t[sl]
-        a.plot(*self.zenv(t, self.col(COL_DEMAND_TORQUE_NM)[sl]), color=ps.DEMAND_COLOR, lw=2.2,
-               alpha=0.55,
-               label="demand T_t (vehicle model)")
-        a.plot(*self.zenv(t, self.col(COL_CMD_TORQUE_NM)[sl]), color=ps.ORANGE, lw=0.9, ls="--",
-               label="command to the motor controller")
-        a.plot(*self.zenv(t, self.col(COL_MEAS_TORQUE_NM)[sl]), color=ps.BLUE, lw=1.1,
-               label="measured")
-        a.set_xlim(w.t0_s, w.t1_s)
-        a.set_xlabel("Run time (s)")
-        a.set_ylabel("Motor torque (N·m)")
-        a.set_title(f"Cycle {w.cycle_index + 1}, run time {w.t0_s:.0f}–{w.t1_s:.0f} s", loc="left")
-        a.legend(loc="upper right", fontsize=8.0)
-        err = self.col(COL_MEAS_TORQUE_NM) - self.col(COL_DEMAND_TORQUE_NM)
-        b.plot(*self.env(err), color=ps.BLUE, lw=0.8)
-        b.set_ylabel("Torque error (N·m)")
-        b.set_xlabel(self.ax.label)
+        fig, axes = ps.new_figure(6.2 * len(self.windows) + 1.6, len(self.windows), 1)
+        seen: set[str] = set()
+        spans: list[Span] = []
+        for ax, w in zip(axes[:, 0], self.windows):
+            sl = self.window_slice(w)
+            t = self.t[sl]
+            spans += self.shade(ax, sl, seen)
+            ax.plot(*self.zenv(t, self.col(COL_DEMAND_TORQUE_NM)[sl]), color=ps.DEMAND_COLOR,
+                    lw=2.2, alpha=0.55, label="demand (vehicle model)")
+            ax.plot(*self.zenv(t, self.col(COL_CMD_TORQUE_NM)[sl]), color=ps.ORANGE, lw=0.9,
+                    ls="--", label="command to the motor controller")
+            ax.plot(*self.zenv(t, self.col(COL_MEAS_TORQUE_NM)[sl]), color=ps.BLUE, lw=1.0,
+                    label="measured")
+            ax.set_xlim(w.t0_s, w.t1_s)
+            ax.set_ylabel("Motor torque (N·m)")
+            self._window_title(ax, w)
+            pad_ylim(ax)
+        legend_above(axes[0, 0], ncols=3)
+        axes[-1, 0].set_xlabel("Run time (s)")
         ps.save_svg(fig, self.dir / "torque.svg")
+        note = self.stats.torque_note
+        explain = ""
+        if np.isfinite(note["max_nm"]):
+            explain = (f" The largest torque error of the run (metric torque_max_error_nm) is "
+                       f"{fmt_num(note['max_nm'])} N·m at t = {fmt_num(note['time_s'])} s in "
+                       f"cycle {int(note['cycle'])}")
+            explain += (f", where the demand changes by {fmt_num(note['step_nm'])} N·m within "
+                        f"about 0.5 s: the response lag of the torque loop (t90), not a fault."
+                        if note["step_nm"] > STEP_NM else ".")
+            if np.isfinite(note["limited_max_nm"]):
+                explain += (f" In the limited stretches ({fmt_num(note['limited_s'])} s of the "
+                            f"run in all) the measured torque misses the demand by up to "
+                            f"{fmt_num(note['limited_max_nm'])} N·m: there the bench cannot "
+                            f"deliver the demand (at a high SOC the battery simulator holds the "
+                            f"charge current at its limit, so the regenerative torque is cut).")
+            if np.isfinite(note["steady_max_nm"]):
+                explain += (f" Elsewhere, away from demand steps, the error stays within "
+                            f"{fmt_num(note['steady_max_nm'])} N·m.")
         return FigureSpec(
             "figures/torque.svg", "Motor torque, demand against measured",
-            f"Top: torque demand of the vehicle model, torque command sent (after the controller) "
-            f"and measured shaft torque over the zoom window of the speed figure, every sample. "
-            f"Bottom: torque error measured − demand over the whole run (min/max envelope).")
+            f"Torque demand of the vehicle model, torque command sent (after the preview "
+            f"controller) and measured shaft torque over {self._zoom_text()}, every sample; "
+            f"{spans_text(spans)}.{explain}")
 
     def battery(self) -> FigureSpec:
         setup = self.record.setup
-        fig, axes = ps.new_figure(13.0, 3, 1, sharex=True)
+        fig, axes = ps.new_figure(13.5, 3, 1, sharex=True)
         a, b, c = axes[:, 0]
         a.plot(*self.cenv(COL_SOC, PCT_PER_UNIT), color=ps.BLUE, lw=1.0, label="SOC")
         self._limit(a, setup.termination.soc_threshold * PCT_PER_UNIT,
                     f"threshold {setup.termination.soc_threshold * PCT_PER_UNIT:g} %")
         a.set_ylabel("SOC (%)")
-        a.legend(loc="upper right")
         b.plot(*self.cenv(COL_DC_VOLTAGE_V), color=ps.BLUE, lw=0.8, label="U measured")
         b.plot(*self.cenv(COL_OCV_V), color=ps.DEMAND_COLOR, lw=0.9, label="OCV (model)")
         self._limit(b, setup.limits.min_voltage_v,
                     f"under-voltage limit {setup.limits.min_voltage_v:g} V")
         b.set_ylabel("DC voltage (V)")
-        b.legend(loc="lower left", ncols=3)
         c.plot(*self.cenv(COL_DC_CURRENT_A), color=ps.BLUE, lw=0.8,
                label="I (+ discharge)")
         self._limit(c, setup.battery.max_discharge_current_a,
@@ -226,17 +268,22 @@ class RunPlots:
         c.axhline(-setup.battery.max_charge_current_a, color=ps.VERMILION, lw=0.9, ls="--")
         c.set_ylabel("DC current (A)")
         c.set_xlabel(self.ax.label)
-        c.legend(loc="lower left", ncols=2)
+        for ax, n in ((a, 2), (b, 3), (c, 2)):
+            pad_ylim(ax)
+            legend_above(ax, ncols=n)
         ps.save_svg(fig, self.dir / "battery.svg")
         return FigureSpec(
             "figures/battery.svg", "Battery simulator: SOC, voltage and current",
             "State of charge of the battery model (by energy), measured DC-link voltage with the "
             "model's open-circuit voltage, and DC current (positive = discharge) with the "
-            "discharge and charge current limits, over the whole run (min/max envelope).")
+            "discharge and charge current limits, over the whole run (min/max envelope). Look "
+            "for the SOC falling steadily to the threshold, the voltage staying clear of the "
+            "under-voltage limit as the battery empties, and the current envelope touching its "
+            "limits (the charge limit is reached when braking with a full battery).")
 
     def temperatures(self) -> FigureSpec:
         setup = self.record.setup
-        fig, axes = ps.new_figure(7.0)
+        fig, axes = ps.new_figure(7.5)
         a = axes[0, 0]
         a.plot(*self.cenv(COL_WINDING_TEMP_C), color=ps.VERMILION, lw=1.0,
                label="motor winding")
@@ -249,19 +296,33 @@ class RunPlots:
                   label=f"coolant {setup.eds.coolant_temp_c:g} °C")
         a.set_ylabel("Temperature (°C)")
         a.set_xlabel(self.ax.label)
-        a.legend(loc="center right", fontsize=8.0)
+        pad_ylim(a)
+        legend_above(a, ncols=3)
         ps.save_svg(fig, self.dir / "temperatures.svg")
         return FigureSpec(
             "figures/temperatures.svg", "Temperatures",
             "Measured motor-winding and inverter temperatures over the whole run (min/max "
-            "envelope) with the limit monitor's limits and the coolant temperature.")
+            "envelope) with the limit monitor's limits and the coolant temperature. Look for "
+            "the temperatures settling below their limits; the per-cycle peaks are in the "
+            "per-cycle figure.")
 
     def all(self) -> list[FigureSpec]:
         """Every figure of the run, in report order (optional ones only with their data)."""
         makers: list[Callable[[], FigureSpec | None]] = [
-            self.speed_run, self.speed_zoom, self.torque, self.battery, self.temperatures,
+            lambda: trends_figure(self, self.stats, self.results),
+            lambda: overlay_figure(self, self.stats),
+            self.speed_zoom, self.torque, self.battery, self.temperatures,
         ]
         makers += more_figures(self)
         with ps.style():
             specs = [m() for m in makers]
         return [s for s in specs if s is not None]
+
+
+def _zoom_request(meta: dict[str, Any]) -> tuple[float, float] | None:
+    """The plan's ``report.zoom_window_s`` from the run's identity, if it gave one."""
+    value = meta.get("zoom_window_s")
+    if not value or len(value) != 2:
+        return None
+    c0, c1 = float(value[0]), float(value[1])
+    return (c0, c1) if c1 > c0 else None

@@ -28,6 +28,11 @@ SHARE_CLASSES: tuple[tuple[float, str], ...] = (
     (1e-3, "< 0.01 % of run time"), (1e-2, "0.01–0.1 %"), (1e-1, "0.1–1 %"), (1.0, "1–10 %"),
     (10.0, "≥ 10 %"))
 
+#: Marker area (pt²) and fill of each class: each class at least twice the area of the one below
+#: and one step darker, so that the legend's classes are told apart at a glance.
+SHARE_AREAS: tuple[float, ...] = (3.0, 8.0, 20.0, 45.0, 90.0)
+SHARE_FILLS: tuple[str, ...] = ("#ffffff", "#d9d9d9", "#a6a6a6", "#6e6e6e", "#262626")
+
 #: Map contour levels, % (fractions in the map file).
 MAP_LEVELS_PCT = (70, 80, 85, 88, 90, 92, 93, 94, 95, 96, 97)
 
@@ -59,7 +64,11 @@ def effmap_figure(plots: RunPlots) -> FigureSpec:
                                  cmap="viridis", alpha=0.75)
             lines = ax.contour(mapgrid.speed_rpm, mapgrid.torque_nm, eta.T, levels=levels,
                                colors=ps.BLACK, linewidths=0.5)
-            ax.clabel(lines, fmt=lambda v: f"{v:.0f}", fontsize=8.0, inline_spacing=2)
+            labels = ax.clabel(lines, fmt=lambda v: f"{v:.0f} %", fontsize=7.5, inline_spacing=2)
+            for text in labels:  # above the operating-point markers, on a white ground
+                text.set_zorder(6)
+                text.set_bbox({"boxstyle": "round,pad=0.15", "facecolor": "white",
+                               "edgecolor": "none", "alpha": 0.85})
             clip = _envelope_patch(eds)
             ax.add_patch(clip)
             filled.set_clip_path(clip)  # the map only where the EDS can operate
@@ -79,7 +88,7 @@ def effmap_figure(plots: RunPlots) -> FigureSpec:
         sel = (share >= lo) & (share < hi)
         ii, jj = np.nonzero(sel)
         if ii.size:
-            ax.scatter(centres_n[ii], centres_t[jj], s=_marker_area(lo), facecolors="white",
+            ax.scatter(centres_n[ii], centres_t[jj], s=SHARE_AREAS[k], facecolors=SHARE_FILLS[k],
                        edgecolors=ps.BLACK, linewidths=0.5, zorder=3, label=label)
     n, t_max, t_min = torque_envelope(eds)
     ax.plot(n, t_max, color=ps.VERMILION, lw=1.3, label="torque envelope")
@@ -90,7 +99,7 @@ def effmap_figure(plots: RunPlots) -> FigureSpec:
     ax.set_xlabel("Motor speed (rpm)")
     ax.set_ylabel("Motor torque (N·m)")
     ax.grid(False)
-    ax.legend(loc="upper right", fontsize=8.0, framealpha=0.95)
+    ps.legend_above(ax, ncols=3, title="time share per cell", title_fontsize=8.0)
     ps.save_svg(fig, plots.dir / "efficiency_map.svg")
     map_text = (f"colour and contours: the EDS efficiency map η(N, T) from "
                 f"{map_display_name(eds)}, inside the torque envelope"
@@ -99,15 +108,13 @@ def effmap_figure(plots: RunPlots) -> FigureSpec:
         "figures/efficiency_map.svg", "Operating points over the efficiency map",
         f"Measured operating points of the whole run: every sample binned into "
         f"{grid.time_s.shape[0]} × {grid.time_s.shape[1]} speed/torque cells, one circle per "
-        f"visited cell, its size giving the decade of the share of run time spent there; "
+        f"visited cell, its size and shade giving the decade of the share of run time spent "
+        f"there (larger and darker: longer). Look for where the run spends its time against the "
+        f"map's efficient region; "
         f"{map_text}; red: the EDS torque envelope (peak torque, then constant power; regen "
         f"below zero).")
 
 
-def _marker_area(share_pct: float) -> float:
-    """Marker area (pt²) of a time-share class: 2 pt² for < 0.01 % up to 60 pt² for >= 10 %."""
-    x = min(max((np.log10(share_pct) + 3.0) / 4.0, 0.0), 1.0)
-    return float(2.0 + 58.0 * x)
 
 
 def _baseline_arrays(base: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -123,7 +130,11 @@ def _baseline_arrays(base: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | N
 
 
 def preview_figure(plots: RunPlots) -> FigureSpec | None:
-    """Preview against no preview over the speed zoom window, when the run carries a baseline."""
+    """Preview against no preview over the speed zoom window, when the run carries a baseline.
+
+    Three panels: the demand (context), the speed error without preview, the speed error with
+    preview, each error on its own scale (preview's error can be a hundredth of the other).
+    """
     base = plots.record.extras.get("baseline_none")
     arrays = _baseline_arrays(base) if base is not None else None
     if arrays is None or not plots.windows:
@@ -133,29 +144,37 @@ def preview_figure(plots: RunPlots) -> FigureSpec | None:
     sl = plots.window_slice(w)
     t = plots.t[sl]
     vb = (tb >= w.t0_s) & (tb <= w.t1_s)
-    fig, axes = ps.new_figure(10.5, 2, 1, sharex=True, height_ratios=[3, 2])
-    a, b = axes[0, 0], axes[1, 0]
+    fig, axes = ps.new_figure(13.0, 3, 1, sharex=True, height_ratios=[2, 2, 2])
+    a, b, c = axes[:, 0]
     demand = plots.col(COL_DEMAND_SPEED_KMH)[sl]
     meas = plots.col(COL_MEAS_SPEED_KMH)[sl]
     z = plots.zenv
     a.plot(*z(t, demand), color=ps.DEMAND_COLOR, lw=1.0, label="demand (cycle)")
-    a.plot(*z(tb[vb], measb[vb]), color=ps.VERMILION, lw=1.0, label="measured, no preview")
-    a.plot(*z(t, meas), color=ps.BLUE, lw=1.1, label="measured, preview")
-    a.set_ylabel("Vehicle speed (km/h)")
-    a.legend(loc="upper right", fontsize=8.0)
-    b.plot(*z(tb[vb], measb[vb] - demb[vb]), color=ps.VERMILION, lw=0.9, label="no preview")
-    b.plot(*z(t, meas - demand), color=ps.BLUE, lw=0.9, label="preview")
-    b.set_ylabel("Speed error (km/h)")
-    b.set_xlabel("Run time (s)")
-    b.set_xlim(w.t0_s, w.t1_s)
-    b.legend(loc="upper right", ncols=2, fontsize=8.0)
+    a.set_ylabel("Demand speed\n(km/h)")
+    b.plot(*z(tb[vb], measb[vb] - demb[vb]), color=ps.VERMILION, lw=0.9,
+           label="no preview: measured − demand")
+    b.set_ylabel("Speed error,\nno preview (km/h)")
+    c.plot(*z(t, meas - demand), color=ps.BLUE, lw=0.9, label="preview: measured − demand")
+    c.set_ylabel("Speed error,\npreview (km/h)")
+    c.set_xlabel("Run time (s)")
+    c.set_xlim(w.t0_s, w.t1_s)
+    for ax in (a, b, c):
+        ax.axhline(0.0, color=ps.DEMAND_COLOR, lw=0.5)
+        ps.pad_ylim(ax)
+        ps.legend_above(ax, ncols=1)
     ps.save_svg(fig, plots.dir / "preview_vs_none.svg")
     rms = [tracking_error(np.asarray(m, float), np.asarray(d, float)).rms for m, d in
            ((plots.col(COL_MEAS_SPEED_KMH), plots.col(COL_DEMAND_SPEED_KMH)), (measb, demb))]
+    peak = [float(np.nanmax(np.abs(e))) if e.size else float("nan")
+            for e in (measb[vb] - demb[vb], meas - demand)]
     return FigureSpec(
         "figures/preview_vs_none.svg", "Preview control against no preview",
-        f"The same plan run with the preview controller and with the plain controller ('none'), "
-        f"same window as the zoomed speed figure. Speed error RMS over each whole run: preview "
+        f"The same plan driven for one cycle with the plain controller ('none') beside the "
+        f"run with the preview controller, over the window of the zoomed speed figure: the "
+        f"demand (top), the speed error without preview (middle, largest "
+        f"{fmt_num(peak[0], 3)} km/h here) and with preview (bottom, largest "
+        f"{fmt_num(peak[1], 3)} km/h here). The two error panels have their own scales: look at "
+        f"the axis values. Speed error RMS over each whole run: preview "
         f"{fmt_num(rms[0], 3)} km/h, no preview {fmt_num(rms[1], 3)} km/h.")
 
 
@@ -175,7 +194,8 @@ def torque_step_figure(plots: RunPlots) -> FigureSpec | None:
                 label="measured")
     ax.set_xlabel("Time (s)")
     ax.set_ylabel("Motor torque (N·m)")
-    ax.legend(loc="lower right")
+    ps.pad_ylim(ax)
+    ps.legend_above(ax, ncols=2)
     ps.save_svg(fig, plots.dir / "torque_step.svg")
     return FigureSpec(
         "figures/torque_step.svg", "Torque step response",

@@ -32,13 +32,15 @@ from edtest.report.datafiles import write_mdf4, write_parquet
 from edtest.report.figures import RunPlots
 from edtest.report.plotstyle import FigureSpec
 from edtest.report.formatting import safe_filename
-from edtest.report.render import render_html, render_pdf
+from edtest.report.interactive import interactive_figures, plotly_js
+from edtest.report.render import render_html, render_pdf, render_text
+from edtest.report.results import cycle_rows
 from edtest.report.summary import build_summary, write_summary
 from edtest.run.record import RunRecord
 
 #: What each file of the folder holds (for the report's file table).
 CONTENT = {
-    "report.html": "this report, HTML",
+    "report.html": "this report, HTML, with the interactive figures (opens without a server)",
     "report.pdf": "this report, PDF (A4)",
     "signals.mf4": "all channels, full rate, ASAM MDF 4.10 (compressed)",
     "signals.parquet": "all channels, full rate, Parquet (zstd), units in the schema",
@@ -165,12 +167,18 @@ def write_run_folder(
         elif (folder / "plan.yaml").exists():  # a reused folder: no stale plan beside this run
             (folder / "plan.yaml").unlink()
         can_logs = _move_can_logs(record, folder)
-        figures = RunPlots(record, folder).all()
+        plots = RunPlots(record, folder, results)  # the record reduced once, for every figure
+        figures = plots.all()
+        views = interactive_figures(plots)
         hashes = {k: f.result() for k, f in futures.items()}
     files = _files(folder, hashes, figures, can_logs, bool(plan.content), pdf)
     ctx = run_context(record, metrics, results, ident, plan, figures, files, can_logs)
-    html = render_html("run.html.j2", ctx, folder / "report.html")
-    pages = render_pdf(html, folder / "report.pdf") if pdf else None
+    ctx["cycle_rows"] = cycle_rows(plots.stats)
+    html = render_html("run.html.j2", {**ctx, "interactive": views, "plotly_js": plotly_js()},
+                       folder / "report.html")
+    # The PDF: the same template and context, without the screen-only interactive part.
+    pages = render_pdf(html, folder / "report.pdf", render_text(
+        "run.html.j2", {**ctx, "interactive": [], "plotly_js": ""})) if pdf else None
     summary = build_summary(
         identity=ident, verdict=ctx["verdict"], stop=ctx["stop"], results=results,
         metrics=metrics, road_test=ctx["table2_rows"], setup=record.setup,

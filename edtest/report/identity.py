@@ -160,6 +160,7 @@ def identity(record: RunRecord, plan: PlanCopy, generated_utc: datetime | None =
         "n_steps": int(record.n_steps),
         "dt_s": float(record.dt_s),
         "cycles_completed": int(record.cycles_completed),
+        "cycles_text": cycles_text(record),
     }
 
 
@@ -190,3 +191,17 @@ def run_timestamp(meta: dict[str, Any]) -> str:
     """``YYYYmmdd-HHMMSS`` (UTC) of the run start from ``meta["started_utc"]``, else of now."""
     when = parse_utc(str(meta.get("started_utc") or "")) or datetime.now(timezone.utc)
     return when.strftime("%Y%m%d-%H%M%S")
+
+
+def cycles_text(record: RunRecord) -> str:
+    """How many cycles the run drove, in the one wording the report and the terminal use:
+    ``"40 whole cycles, stopped 479 s into cycle 41"`` or ``"2 whole cycles"``."""
+    from edtest.signals import COL_CYCLE_TIME_S
+
+    n = int(record.cycles_completed)
+    text = f"{n} whole cycle{'' if n == 1 else 's'}"
+    k = int(record.stop.cycle_index)
+    if k >= n and record.n_steps:  # stopped inside a cycle it did not finish
+        into = float(record.data[-1, COL_CYCLE_TIME_S])
+        text += f", stopped {into:.0f} s into cycle {k + 1}"
+    return text

@@ -13,8 +13,10 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 
@@ -77,6 +79,8 @@ def save_svg(fig: Figure, path: Path) -> Path:
     """Write ``fig`` as SVG (no timestamp, stable ids) and free it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, format="svg", metadata={"Date": None, "Creator": "edtest report"})
+    if CHECK_LAYOUT:
+        LAYOUT_PROBLEMS[path.name] = layout_problems(fig)
     fig.clear()
     return path
 
@@ -112,3 +116,137 @@ def time_axis(duration_s: float) -> TimeAxis:
     if duration_s > 20 * S_PER_MIN:
         return TimeAxis(S_PER_MIN, "min")
     return TimeAxis(1.0, "s")
+
+
+def legend_above(ax: Any, ncols: int = 3, **kwargs: Any) -> Any:
+    """The axes' legend in rows above it, outside the data area (never over a trace).
+
+    An axes title becomes the legend's title (left-aligned, above the entries), so that the
+    two never overlap.
+    """
+    title = ax.get_title(loc="left")
+    if title:
+        ax.set_title("", loc="left")
+        kwargs.setdefault("title", title)
+        kwargs.setdefault("title_fontsize", 9.0)
+    legend = ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01, 1.0, 0.0), ncols=ncols,
+                       borderaxespad=0.0, frameon=False, fontsize=8.0, **kwargs)
+    legend._legend_box.align = "left"  # the title flush left, as the axes titles are
+    return legend
+
+
+def pad_ylim(ax: Any, frac: float = 0.06, ref_span: float = 5.0) -> None:
+    """Y limits that hold every finite point of the axes' data lines inside the visible x range.
+
+    Horizontal reference lines (limits drawn with ``axhline``) are brought into view when that
+    keeps the data at least 1/``ref_span`` of the axis height; otherwise their legend entry
+    says where they are ("above the axis"), so a limit is never silently missing.
+    """
+    lo, hi = np.inf, -np.inf
+    x0, x1 = sorted(ax.get_xlim())
+    refs = []
+    for line in ax.get_lines():
+        xy = np.asarray(line.get_xydata(), dtype=float)
+        if xy.size == 0:
+            continue
+        if line.get_transform() != ax.transData:  # axhline: x in axes units, y in data
+            refs.append(line)
+            continue
+        sel = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & np.isfinite(xy[:, 1])
+        if sel.any():
+            lo, hi = min(lo, xy[sel, 1].min()), max(hi, xy[sel, 1].max())
+    if not np.isfinite(lo):
+        return
+    span = hi - lo if hi > lo else max(abs(hi), 1.0)
+    for line in refs:
+        y = float(np.asarray(line.get_ydata(), dtype=float)[0])
+        new_lo, new_hi = min(lo, y), max(hi, y)
+        if new_hi - new_lo <= ref_span * span:
+            lo, hi = new_lo, new_hi
+        elif not line.get_label().startswith("_"):
+            line.set_label(f"{line.get_label()} ({'above' if y > hi else 'below'} the axis)")
+    span = hi - lo if hi > lo else max(abs(hi), 1.0)
+    ax.set_ylim(lo - frac * span, hi + frac * span)
+
+
+#: Set by the tests: :func:`save_svg` then records each figure's layout defects here.
+CHECK_LAYOUT = False
+LAYOUT_PROBLEMS: dict[str, list[str]] = {}
+
+
+def layout_problems(fig: Figure) -> list[str]:
+    """What a reader would see as a layout defect in ``fig`` (drawn with Agg):
+
+    text outside the figure, a legend over plotted data, data of a line outside its axes' y
+    limits within the visible x range, and labels of an axes covered by markers drawn above
+    them.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import PathCollection
+    from matplotlib.text import Text
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    page = fig.bbox
+    out: list[str] = []
+
+    def outside(bb: Any) -> bool:
+        return bool(bb.x0 < page.x0 - 1 or bb.y0 < page.y0 - 1 or bb.x1 > page.x1 + 1
+                    or bb.y1 > page.y1 + 1)
+
+    ticks: set[int] = set()
+    for ax in fig.axes:  # tick labels: only the drawn ones count (the axis' tight box)
+        for axis in (ax.xaxis, ax.yaxis):
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                ticks.update((id(tick.label1), id(tick.label2)))
+            bb = axis.get_tightbbox(renderer) if ax.get_visible() else None
+            if bb is not None and outside(bb):
+                out.append(f"tick labels of axes {fig.axes.index(ax)} outside the figure")
+    for text in fig.findobj(Text):
+        if id(text) in ticks or not text.get_visible() or not text.get_text().strip():
+            continue
+        if outside(text.get_window_extent(renderer)):
+            out.append(f"text {text.get_text()!r} outside the figure")
+    for k, ax in enumerate(fig.axes):
+        if not ax.get_visible() or not ax.get_lines() and not ax.collections:
+            continue
+        y0, y1 = sorted(ax.get_ylim())
+        x0, x1 = sorted(ax.get_xlim())
+        legend = ax.get_legend()
+        lbb = legend.get_window_extent(renderer) if legend is not None else None
+        if lbb is not None:
+            own = {id(t) for t in legend.get_texts()} | {id(legend.get_title())}
+            for text in fig.findobj(Text):
+                if id(text) in own or not text.get_visible() or not text.get_text().strip():
+                    continue
+                bb = text.get_window_extent(renderer)
+                if bb.overlaps(lbb) and (id(text) not in ticks or ax.bbox.overlaps(bb)):
+                    out.append(f"axes {k}: the legend overlaps the text {text.get_text()!r}")
+        for line in ax.get_lines():
+            xy = np.asarray(line.get_xydata(), dtype=float)
+            if xy.size == 0 or line.get_transform() != ax.transData or not line.get_visible():
+                continue
+            sel = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & np.isfinite(xy[:, 1])
+            span = (y1 - y0) * 1e-3
+            if sel.any() and (xy[sel, 1].min() < y0 - span or xy[sel, 1].max() > y1 + span):
+                out.append(f"axes {k}: line {line.get_label()!r} runs outside the y limits")
+            if lbb is not None and sel.any():
+                pts = ax.transData.transform(xy[sel])
+                inside = ((pts[:, 0] > lbb.x0) & (pts[:, 0] < lbb.x1) & (pts[:, 1] > lbb.y0)
+                          & (pts[:, 1] < lbb.y1))
+                if inside.any():
+                    out.append(f"axes {k}: the legend covers line {line.get_label()!r}")
+        for text in ax.texts:
+            if not text.get_visible() or not text.get_text().strip():
+                continue
+            bb = text.get_window_extent(renderer)
+            for coll in ax.collections:
+                if not isinstance(coll, PathCollection) or coll.get_zorder() <= text.get_zorder():
+                    continue
+                pts = coll.get_offset_transform().transform(coll.get_offsets())
+                if ((pts[:, 0] > bb.x0) & (pts[:, 0] < bb.x1) & (pts[:, 1] > bb.y0)
+                        & (pts[:, 1] < bb.y1)).any():
+                    out.append(f"axes {k}: label {text.get_text()!r} covered by markers")
+                    break
+    return out

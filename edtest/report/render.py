@@ -36,16 +36,21 @@ def stylesheet() -> str:
     return (Path(__file__).parent / "templates" / "report.css").read_text(encoding="utf-8")
 
 
+def render_text(template: str, context: dict[str, Any]) -> str:
+    """``template`` rendered with ``context`` (plus the stylesheet)."""
+    # The stylesheet is our own file: inserted as is (escaping would break its quotes).
+    return environment().get_template(template).render(css=Markup(stylesheet()), **context)
+
+
 def render_html(template: str, context: dict[str, Any], path: Path) -> Path:
     """Render ``template`` with ``context`` (plus the stylesheet) to ``path`` (UTF-8)."""
-    # The stylesheet is our own file: inserted as is (escaping would break its quotes).
-    html = environment().get_template(template).render(css=Markup(stylesheet()), **context)
-    path.write_text(html, encoding="utf-8")
+    path.write_text(render_text(template, context), encoding="utf-8")
     return path
 
 
-def render_pdf(html_path: Path, pdf_path: Path) -> int:
-    """Render ``html_path`` to ``pdf_path`` with WeasyPrint; return the number of pages.
+def render_pdf(html_path: Path, pdf_path: Path, html_text: str | None = None) -> int:
+    """Render ``html_path`` (or ``html_text``, the same template's print version, placed as if
+    it were ``html_path``) to ``pdf_path`` with WeasyPrint; return the number of pages.
 
     Relative links (``figures/*.svg``) resolve against the HTML file's folder.
     """
@@ -55,6 +60,9 @@ def render_pdf(html_path: Path, pdf_path: Path) -> int:
         logger = logging.getLogger(name)
         if logger.level == logging.NOTSET:
             logger.setLevel(logging.ERROR)
-    document = HTML(filename=str(html_path), base_url=str(html_path.parent)).render()
+    if html_text is not None:
+        document = HTML(string=html_text, base_url=str(html_path.parent) + "/").render()
+    else:
+        document = HTML(filename=str(html_path), base_url=str(html_path.parent)).render()
     document.write_pdf(str(pdf_path))
     return len(document.pages)

@@ -185,3 +185,13 @@ def metric_value(metrics: dict[str, Metric], key: str) -> float:
     """A metric's value, NaN when absent."""
     m = metrics.get(key)
     return float(m.value) if m is not None and m.value is not None else math.nan
+
+
+def cycle_rows(stats: Any) -> list[dict[str, Any]]:
+    """One row per cycle of :class:`~edtest.report.cyclestats.CycleStats` for the report."""
+    keys = ("number", "duration_s", "distance_km", "consumption_kwh_per_100km",
+            "regen_share_pct", "soc_end_pct", "speed_rms_kmh", "band_share_pct",
+            "torque_max_error_nm", "peak_winding_c", "peak_inverter_c")
+    cols = {k: getattr(stats, k) for k in keys}
+    return [{**{k: float(cols[k][i]) for k in keys}, "number": int(stats.number[i]),
+             "complete": bool(stats.complete[i])} for i in range(len(stats))]

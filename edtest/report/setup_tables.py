@@ -14,11 +14,12 @@ from markupsafe import Markup
 
 from edtest.constants import J_PER_KWH, J_PER_WH, MS_PER_S, PCT_PER_UNIT, W_PER_KW
 from edtest.params import TestSetup
+from edtest.report.effmap import map_display_name
 
 Row = dict[str, Any]
 
 
-def _row(parameter: str, symbol: str, value: Any, unit: str, note: str = "") -> Row:
+def _row(parameter: str, symbol: str, value: Any, unit: str, note: str | Markup = "") -> Row:
     return {"parameter": parameter, "symbol": Markup(symbol), "value": value, "unit": unit,
             "note": note}
 
@@ -62,7 +63,7 @@ def vehicle_table(setup: TestSetup) -> list[Row]:
                          f"over {grade.distance_m[-1]:.0f} m of travel"))
     if v.coastdown is not None:
         c = v.coastdown
-        note = "replaces f and C_D·A"
+        note = Markup("replaces f and C<sub>D</sub>·A")
         rows += [
             _row("Coastdown coefficient", "F<sub>0</sub>", c.f0_n, "N", note),
             _row("Coastdown coefficient", "F<sub>1</sub>", c.f1_n_per_kmh, "N/(km/h)", note),
@@ -76,12 +77,14 @@ def regen_table(setup: TestSetup) -> list[Row]:
     c = setup.conversion
     if c.regen_rule == "paper":
         rows = [_row("Regeneration rule", "", "paper", "",
-                     "T_t = −T_k whenever V_(t+1) < V_t (every deceleration regenerates)"),
+                     Markup("T<sub>t</sub> = −T<sub>k</sub> whenever V<sub>t+1</sub> &lt; "
+                            "V<sub>t</sub> (every deceleration regenerates)")),
                 _row("Preset regenerative torque", "T<sub>k</sub>", c.regen_torque_nm, "N*m")]
     else:
         rows = [_row("Regeneration rule", "", "physical", "",
-                     "torque follows the sign of the road-load force; negative torque = F·r·η_T/i0 "
-                     "within the regen envelope, the rest to the friction brakes")]
+                     Markup("torque follows the sign of the road-load force; negative torque = "
+                            "F·r·η<sub>T</sub>/i<sub>0</sub> within the regen envelope, the rest "
+                            "to the friction brakes"))]
         fade = getattr(c, "regen_fade_speed_kmh", None)
         if fade is not None:
             rows.append(_row("Regen fade-out speed", "", fade, "km/h",
@@ -103,8 +106,9 @@ def eds_table(setup: TestSetup) -> list[Row]:
         _row("Torque density (peak torque / mass)", "", e.max_torque_nm / e.mass_kg, "N*m/kg"),
         _row("Rotor inertia", "J", e.rotor_inertia_kgm2, "kg*m2"),
         _row("Torque step response time (model)", "t<sub>90</sub>", _ms(e.torque_t90_s), "ms"),
-        _row("Efficiency map file", "η(N, T)", e.efficiency_map_file, "",
-             "relative to the edtest package"),
+        _row("Efficiency map file", "η(N, T)", map_display_name(e), "",
+             "shipped with edtest (path inside the package)"
+             if map_display_name(e).startswith("edtest/") else "the plan's map file"),
         _row("Torque constant", "k<sub>T</sub>", e.torque_constant_nm_per_a, "N*m/A"),
         _row("Winding resistance per phase", "R", e.winding_resistance_ohm, "Ω"),
         _row("Winding heat capacity", "", e.winding_heat_capacity_j_per_k, "J/K"),

@@ -24,7 +24,7 @@ vehicle:
   source: "paper Table 1; eta_T, delta, T_k, battery and EDS as commented in this file"
 
 conversion:
-  regen_rule: physical         # torque follows the road-load sign (DESIGN.md); `paper`: -T_k on any deceleration
+  regen_rule: physical         # torque follows the road-load sign (README.md, "Physics notes"); `paper`: -T_k on any deceleration
   # T_k, the paper rule's preset regen torque: ~25 % of the 2500 N*m peak, a typical mild-regen
   # calibration for a city bus (our choice; the paper gives no value).
   regen_torque_nm: 600

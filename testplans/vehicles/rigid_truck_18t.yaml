@@ -27,7 +27,7 @@ vehicle:
   source: "VECTO generic Class 4 rigid truck (chassis); BEV drive, i0 and battery: our choices"
 
 conversion:
-  regen_rule: physical         # torque follows the road-load sign (DESIGN.md)
+  regen_rule: physical         # torque follows the road-load sign (README.md, "Physics notes")
   regen_torque_nm: 600         # T_k for the paper rule: ~25 % of peak torque (our choice, as the bus)
   regen_fade_speed_kmh: 2.0    # regen fades to 0 below 2 km/h, friction brakes hold (as the bus)
   # eta_T: central motor + propshaft + single-reduction axle, 0.92-0.95 (Ehsani et al., "Modern

@@ -94,7 +94,7 @@ def test_terminal_summary(pytester: pytest.Pytester, plans: Path, fake: FakeRuns
     result.stdout.fnmatch_lines([
         "*= edtest =*",
         "plan: plan.yaml (sha256 *) on bench virtual",
-        "  stop: cycle count reached after 1 cycle(s), 1.0 km, 100 s",
+        "  stop: cycle count reached; 1 whole cycle, 1.0 km, 100 s",
         "  energy 277.8 kWh/100 km (DC side), regen 0.0 %, final SOC 99.0 %",
         "  speed tracking RMS 0 km/h, in band 100.00 %",
         "  checks: 2 passed, 1 failed (winding)",

@@ -24,7 +24,7 @@ def test_quick_bus_plan_passes_on_sim(pytester: pytest.Pytester) -> None:
     result = run_plan(pytester, "ccbc_bus_quick")
     assert result.ret == 0, result.stdout.str()
     result.assert_outcomes(passed=10)
-    result.stdout.fnmatch_lines(["  stop: cycle count reached * after 1 cycle(s), 5.9 km, 1313 s",
+    result.stdout.fnmatch_lines(["  stop: cycle count reached *; 1 whole cycle, 5.9 km, 1313 s",
                                  "  checks: 10 passed, 0 failed"])
 
 
@@ -43,7 +43,7 @@ def test_bus_depletion_plan_on_sim(pytester: pytest.Pytester) -> None:
         "efficiency_vs_road_test: largest |bench - road test| efficiency deviation * (limit <= 5 %)"
         ": FAIL; *",
         "  operating point  * bench %   road %   dev. %  verdict",
-        "  stop: SOC threshold reached: SOC 20.00 % <= 20.00 % * after * cycle(s), * km, * s",
+        "  stop: SOC threshold reached: SOC 20.00 % <= 20.00 % *; * whole cycles, stopped * s into cycle *, * km, * s",
         "  checks: 11 passed, 1 failed (efficiency_vs_road_test)",
         "FAILED */ccbc_bus.yaml::efficiency_vs_road_test*",
     ])

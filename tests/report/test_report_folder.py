@@ -15,8 +15,10 @@ from report_synth import synthetic_metrics, synthetic_record, synthetic_results
 from edtest.report import write_run_folder
 from edtest.run.record import StopCode, StopReason
 
-EXPECTED_FIGURES = {"speed_run.svg", "speed_zoom.svg", "torque.svg", "battery.svg",
-                    "temperatures.svg", "efficiency_map.svg"}
+EXPECTED_FIGURES = {"cycles.svg", "cycle_overlay.svg", "speed_zoom.svg", "torque.svg",
+                    "battery.svg", "temperatures.svg", "efficiency_map.svg"}
+#: A one-cycle run has no per-cycle trend figure.
+ONE_CYCLE_FIGURES = EXPECTED_FIGURES - {"cycles.svg"}
 
 
 def test_folder_layout(hostile_folder: Path) -> None:
@@ -71,7 +73,10 @@ def test_plan_text_is_escaped_everywhere(hostile_folder: Path) -> None:
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
     assert "&lt;/pre&gt;&lt;script&gt;alert(3)&lt;/script&gt;" in html  # in the plan appendix
     assert "Lab &lt;b&gt;3&lt;/b&gt; &amp; Co" in html
-    assert "<script" not in html.lower()
+    # the only scripts are the report's own: plotly.js once, then the interactive figures
+    scripts = re.findall(r"<script[^>]*>(.*?)</script>", html, flags=re.S | re.I)
+    assert len(scripts) == 2 and html.lower().count("<script") == 2
+    assert "alert(" not in scripts[1] and "edtestPlot(" in scripts[1]
     assert "<img src=x" not in html
     for svg in (hostile_folder / "figures").glob("*.svg"):
         assert "<script" not in svg.read_text(encoding="utf-8").lower()
@@ -157,7 +162,7 @@ def test_optional_figures_appear_only_with_their_data(tmp_path: Path) -> None:
     folder = write_run_folder(record, synthetic_metrics(), [], plan_path=None, plan_text=None,
                               out_root=tmp_path, pdf=False)
     figs = {p.name for p in (folder / "figures").glob("*.svg")}
-    assert figs == EXPECTED_FIGURES | {"preview_vs_none.svg", "torque_step.svg"}
+    assert figs == ONE_CYCLE_FIGURES | {"preview_vs_none.svg", "torque_step.svg"}
     html = (folder / "report.html").read_text(encoding="utf-8")
     assert "Preview control against no preview" in html
     assert "NO CHECKS" in html  # no checks: nothing verified, not a PASS
