@@ -36,7 +36,7 @@ from edtest.report.interactive import interactive_figures, plotly_js
 from edtest.report.render import render_html, render_pdf, render_text
 from edtest.report.results import cycle_rows
 from edtest.report.summary import build_summary, write_summary
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 
 #: What each file of the folder holds (for the report's file table).
 CONTENT = {
