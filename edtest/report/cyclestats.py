@@ -15,12 +15,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from edtest.bench.base import (
+from edtest.vectors import (
     STATUS_CURRENT_LIMITED, STATUS_DYNO_LIMITED, STATUS_POWER_LIMITED, STATUS_TORQUE_LIMITED,
 )
 from edtest.constants import J_PER_KWH, KMH_PER_MPS, PCT_PER_UNIT
 from edtest.metrics.tracking import tolerance_band
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.signals import (
     COL_CYCLE_INDEX, COL_DC_POWER_W, COL_DEMAND_SPEED_KMH, COL_DEMAND_TORQUE_NM,
     COL_INVERTER_TEMP_C, COL_MEAS_SPEED_KMH, COL_MEAS_TORQUE_NM, COL_SOC, COL_STATUS_BITS,
