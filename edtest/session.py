@@ -11,6 +11,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -116,15 +117,19 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
     except Exception as error:  # noqa: BLE001 - kept, so that the plan's checks fail, not re-run
         run.error = error
         return run
-    run.metrics = compute_metrics(run.record, **_segment_weighting(setup.cycle,
-                                                                   plan.cycle.vehicle_class))
+    with _phase(progress, "metrics"):
+        run.metrics = compute_metrics(run.record, **_segment_weighting(setup.cycle,
+                                                                       plan.cycle.vehicle_class))
     if plan.control.compare_without_preview and not run.record.stop.aborted:
-        _baseline_without_preview(run, setup, progress)
-    run.results = run_checks(plan, run.record, run.metrics)
+        with _phase(progress, "comparison cycle without preview"):
+            _baseline_without_preview(run, setup, progress)
+    with _phase(progress, "checks"):
+        run.results = run_checks(plan, run.record, run.metrics)
     if report_root is None:
         run.report_error = "not written (--no-report)"
     else:
-        _write_report(run, report_root, pdf)
+        with _phase(progress, "report"):
+            _write_report(run, report_root, pdf)
         try:  # the CAN log was moved into the run folder: drop the emptied staging folder
             (report_root / "can-logs").rmdir()
         except OSError:
@@ -243,12 +248,20 @@ def summary_lines(run: PlanRun) -> list[str]:
     return lines
 
 
+def _phase(progress: ProgressFn | None, name: str) -> Any:
+    """``progress.phase(name)`` when the progress shows phases, else a no-op context."""
+    phase = getattr(progress, "phase", None)
+    return phase(name) if phase is not None else nullcontext()
+
+
 class ProgressLine:
     """The live line: ``ccbc_bus: cycle 3 of ~27  SOC 91.2 %  elapsed 0:00:02  ETA 0:00:19``.
 
     ``write(text, newline)`` puts it out: on a terminal it overwrites itself (at most 5 times a
     second); otherwise a new line at most every 5 s. ``n`` is the plan's cycle count, or estimated
-    from the SOC drop per finished cycle.
+    from the SOC drop per finished cycle. After the cycles, :meth:`phase` shows each phase
+    (metrics, comparison cycle, report) while it runs and ends it with its elapsed time, so the
+    last line on the terminal is never stale.
     """
 
     TTY_EVERY_S = 0.2  # redraw period on a terminal, s
@@ -262,6 +275,36 @@ class ProgressLine:
         self.soc0: float | None = None
         self.cycle_start: dict[int, float] = {}
         self.shown = False
+        self.current: str | None = None  # the phase running, if any
+        self.last: tuple[int, float, float] | None = None  # last (cycle, SOC, elapsed) shown
+
+    def phase(self, name: str) -> Any:
+        """Context: ``edtest bus: <name> …`` while it runs, ``<name> done in 1.2 s`` after."""
+        @contextmanager
+        def running() -> Any:
+            if self.current is None and self.last is not None:  # the cycles are over
+                k, soc, elapsed = self.last
+                self._put(f"edtest {self.label}: cycles done: {k + 1} driven, SOC "
+                          f"{100 * soc:.1f} %, {hms(elapsed)}", final=True)
+            self.current, t0 = name, time.monotonic()
+            if self.tty:
+                self._put(f"edtest {self.label}: {name} …", final=False)
+            try:
+                yield
+            finally:
+                self.current = None
+                self._put(f"edtest {self.label}: {name} done in {time.monotonic() - t0:.1f} s",
+                          final=True)
+                self.last = None
+        return running()
+
+    def _put(self, line: str, final: bool) -> None:
+        """Show ``line``: overwriting the live line on a terminal; ``final`` ends it."""
+        if self.tty:
+            self.write("\r" + line.ljust(78), final)
+            self.shown = not final
+        else:
+            self.write(line, True)
 
     def estimate_cycles(self, cycle_index: int, soc: float) -> str:
         """The cycle count to the end, as text: exact, ``~n`` estimated, or ``?``."""
@@ -278,6 +321,9 @@ class ProgressLine:
         return f"~{cycle_index + max(1, math.ceil(left - 1e-9))}"
 
     def __call__(self, cycle_index: int, soc: float, elapsed_s: float, eta_s: float) -> None:
+        if self.current is not None:  # a run inside a phase (the comparison cycle)
+            return
+        self.last = (int(cycle_index), soc, elapsed_s)
         if self.soc0 is None:
             self.soc0 = soc
         n = self.estimate_cycles(int(cycle_index), soc)

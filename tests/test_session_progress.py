@@ -44,3 +44,40 @@ def test_off_a_terminal_at_most_one_line_per_period() -> None:
 def test_hms() -> None:
     assert hms(3725.4) == "1:02:05"
     assert hms(float("nan")) == "--:--:--"
+
+
+def test_phases_after_the_cycles_end_with_their_time_and_leave_no_stale_line(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(ProgressLine, "TTY_EVERY_S", 0.0)
+    term = Terminal()
+    progress = ProgressLine("bus", TestSetup(), term.write, tty=True)
+    progress(0, 1.0, 1.0, 9.0)
+    progress(40, 0.2, 18.0, 0.0)  # the last cycle: "ETA 0:00:00"
+    with progress.phase("metrics"):
+        pass
+    with progress.phase("comparison cycle without preview"):
+        progress(0, 1.0, 0.1, 5.0)  # the comparison run's own progress: not a new cycle line
+    with progress.phase("report"):
+        pass
+    progress.close()
+    screen = "".join(term.out)
+    lines = [seg.split("\r")[-1].strip() for seg in screen.split("\n")]  # what stays on screen
+    assert lines[0].startswith("edtest bus: cycles done: 41 driven, SOC 20.0 %, 0:00:18")
+    assert lines[1].startswith("edtest bus: metrics done in ")
+    assert lines[2].startswith("edtest bus: comparison cycle without preview done in ")
+    assert lines[3].startswith("edtest bus: report done in ")
+    assert lines[4] == ""  # nothing left on the live line
+    assert "cycle 1 of" not in screen.split("cycles done")[1]  # no stray line of the extra run
+    assert "edtest bus: report …" in screen  # shown while it ran
+
+
+def test_phases_off_a_terminal_are_one_line_each() -> None:
+    term = Terminal()
+    progress = ProgressLine("bus", TestSetup(termination=Termination(max_cycles=2)), term.write,
+                            tty=False)
+    progress(1, 0.9, 3.0, 0.0)
+    with progress.phase("report"):
+        pass
+    progress.close()
+    assert term.out[1] == "edtest bus: cycles done: 2 driven, SOC 90.0 %, 0:00:03\n"
+    assert term.out[2].startswith("edtest bus: report done in ") and len(term.out) == 3

@@ -171,3 +171,28 @@ def tolerance_band(
     upper = maximum_filter1d(v, size=size, mode="nearest") + speed_tol_kmh
     lower = minimum_filter1d(v, size=size, mode="nearest") - speed_tol_kmh
     return lower, upper
+
+
+def coarsen_envelope(data: np.ndarray, idx: np.ndarray, columns: list[int],
+                     factor: int) -> np.ndarray:
+    """The envelope of ``factor`` times fewer buckets, from a finer one (no second pass).
+
+    ``idx`` is :func:`envelope_indices` of ``data[:, columns]``; the extremes of a coarse bucket
+    are among the extremes of the fine buckets it holds, so the coarse envelope taken from them
+    is exactly the one a direct pass would give with buckets ``factor`` times as long.
+    """
+    if factor <= 1 or idx.shape[0] <= 2 + 2 * factor:
+        return idx
+    inner = idx[1:-1]  # per fine bucket its (min, max) pair, in time order
+    m = inner.shape[0] // (2 * factor) * (2 * factor)
+    out = [idx[:1]]
+    for part in (inner[:m].reshape(-1, 2 * factor, idx.shape[1]), inner[m:][None]):
+        if part.shape[1] == 0:
+            continue
+        vals = np.stack([data[part[:, :, k], c] for k, c in enumerate(columns)], axis=-1)
+        lo = np.take_along_axis(part, vals.argmin(axis=1)[:, None, :], axis=1)[:, 0]
+        hi = np.take_along_axis(part, vals.argmax(axis=1)[:, None, :], axis=1)[:, 0]
+        pair = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
+        out.append(pair.reshape(-1, idx.shape[1]))
+    out.append(idx[-1:])
+    return np.concatenate(out)

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numba
 import numpy as np
 
 import edtest
@@ -19,6 +20,9 @@ from edtest.constants import PCT_PER_UNIT, rpm_to_radps
 from edtest.errors import EdtestError
 from edtest.params import EdsParams
 from edtest.plant.eds import map_arrays, resolve_map_path
+
+#: rad/s per rpm (ω = N · 2π/60), a constant for the compiled kernel.
+RAD_PER_RPM_S = float(rpm_to_radps(1.0))
 
 
 @dataclass(frozen=True)
@@ -94,26 +98,36 @@ def operating_grid(
     """Bin every sample (full rate) into speed/torque cells over the EDS envelope.
 
     Cells span 0 … max speed and −peak regen … peak torque of ``eds``; samples outside are
-    clipped into the edge cells.
+    clipped into the edge cells. One compiled pass; the inputs may be strided columns of the
+    record (they are not copied).
     """
     n_edges = np.linspace(0.0, max(eds.max_speed_rpm, 1.0), n_speed + 1)
     t_edges = np.linspace(-max(eds.max_regen_torque_nm, 1.0), max(eds.max_torque_nm, 1.0),
                           n_torque + 1)
-    n = np.nan_to_num(np.array(speed_rpm, dtype=float), copy=False)  # contiguous copies
-    t = np.nan_to_num(np.array(torque_nm, dtype=float), copy=False)
-    p = np.nan_to_num(np.array(dc_power_w, dtype=float), copy=False)
-    i = ((n - n_edges[0]) * (n_speed / (n_edges[-1] - n_edges[0]))).astype(np.int32)
-    j = ((t - t_edges[0]) * (n_torque / (t_edges[-1] - t_edges[0]))).astype(np.int32)
-    np.clip(i, 0, n_speed - 1, out=i)
-    np.clip(j, 0, n_torque - 1, out=j)
-    cell = i * np.int32(n_torque) + j
-    size = n_speed * n_torque
-    time_s = np.bincount(cell, minlength=size).astype(float) * dt_s
-    mech_j = np.bincount(cell, weights=t * rpm_to_radps(n), minlength=size) * dt_s
-    dc_j = np.bincount(cell, weights=p, minlength=size) * dt_s
-    shape = (n_speed, n_torque)
-    return OperatingGrid(n_edges, t_edges, time_s.reshape(shape), mech_j.reshape(shape),
-                         dc_j.reshape(shape))
+    acc = np.zeros((3, n_speed, n_torque))
+    _bin_kernel(np.asarray(speed_rpm, dtype=float), np.asarray(torque_nm, dtype=float),
+                np.asarray(dc_power_w, dtype=float), float(n_edges[0]),
+                n_speed / (n_edges[-1] - n_edges[0]), float(t_edges[0]),
+                n_torque / (t_edges[-1] - t_edges[0]), acc)
+    return OperatingGrid(n_edges, t_edges, acc[0] * dt_s, acc[1] * dt_s, acc[2] * dt_s)
+
+
+@numba.njit(cache=True)
+def _bin_kernel(n: np.ndarray, t: np.ndarray, p: np.ndarray, n0: float, n_scale: float,
+                t0: float, t_scale: float, acc: np.ndarray) -> None:  # pragma: no cover
+    """Samples per cell, Σ T·ω and Σ P per cell into ``acc[0..2]`` (NaN counts as 0; the
+    arrays may be strided columns of the record: no copies)."""
+    ns, nt = acc.shape[1], acc.shape[2]
+    for k in range(n.shape[0]):
+        nk, tk, pk = n[k], t[k], p[k]
+        nk = nk if nk == nk else 0.0
+        tk = tk if tk == tk else 0.0
+        pk = pk if pk == pk else 0.0
+        i = min(max(int((nk - n0) * n_scale), 0), ns - 1)
+        j = min(max(int((tk - t0) * t_scale), 0), nt - 1)
+        acc[0, i, j] += 1.0
+        acc[1, i, j] += tk * nk * RAD_PER_RPM_S
+        acc[2, i, j] += pk
 
 
 def peak_measured_efficiency_pct(grid: OperatingGrid, min_energy_share: float = 0.01) -> float:

@@ -27,7 +27,8 @@ from edtest.report.figures_cycles import overlay_figure, trends_figure
 from edtest.report.figures_more import more_figures
 from edtest.report.plotstyle import FigureSpec, legend_above, pad_ylim
 from edtest.report.decimate import (
-    DEFAULT_BUCKETS, band_buckets, busiest_window, envelope_indices, minmax_envelope,
+    DEFAULT_BUCKETS, band_buckets, busiest_window, coarsen_envelope, envelope_indices,
+    minmax_envelope,
 )
 from edtest.report.formatting import fmt_num
 from edtest.record import RunRecord
@@ -62,9 +63,13 @@ class RunPlots:
     whole-run channels.
     """
 
-    #: Channels drawn over the whole run (their envelope is computed once, together).
+    #: Channels drawn over the whole run, statically or interactively: their envelope is
+    #: computed once, together, at the interactive view's resolution (:data:`FINE`), and
+    #: coarsened for the static figures.
     WHOLE_RUN = (COL_SOC, COL_DC_VOLTAGE_V, COL_OCV_V, COL_DC_CURRENT_A, COL_WINDING_TEMP_C,
-                 COL_INVERTER_TEMP_C)
+                 COL_INVERTER_TEMP_C, COL_DEMAND_SPEED_KMH, COL_MEAS_SPEED_KMH,
+                 COL_DEMAND_TORQUE_NM, COL_MEAS_TORQUE_NM)
+    FINE = 6
 
     def __init__(self, record: RunRecord, folder: Path,
                  results: list[CheckResult] | None = None) -> None:
@@ -79,7 +84,9 @@ class RunPlots:
         self.windows = self._zoom_windows()
         self.bucket_s = record.duration_s / DEFAULT_BUCKETS
         cols = list(self.WHOLE_RUN)
-        idx = envelope_indices(record.data, DEFAULT_BUCKETS, cols)  # one pass, six channels
+        fine = envelope_indices(record.data, DEFAULT_BUCKETS * self.FINE, cols)  # one pass
+        self.fine_idx = {c: fine[:, k] for k, c in enumerate(cols)}
+        idx = coarsen_envelope(record.data, fine, cols, self.FINE)
         self._idx = {c: idx[:, k] for k, c in enumerate(cols)}
 
     # -- helpers -------------------------------------------------------------------------------

@@ -103,7 +103,7 @@ def trends_figure(plots: RunPlots, stats: CycleStats,
         ps.pad_ylim(ax)
         labels = ax.get_legend_handles_labels()[1]
         if labels:  # two columns where the entries are short enough for half a page width
-            ps.legend_above(ax, ncols=2 if max(map(len, labels)) <= 24 else 1)
+            ps.legend_above(ax, ncols=2 if max(map(len, labels)) <= 20 else 1)
     for ax in axes[-1]:
         ax.set_xlabel("Cycle number")
     ps.save_svg(fig, plots.dir / "cycles.svg")

@@ -10,9 +10,9 @@ Why Plotly: it is well kept, writes one HTML file with everything inside (Bokeh 
 resources beside the page or from a CDN for the same), its WebGL traces (``scattergl``) hold the
 tens of thousands of points of a 15-hour run smoothly, and it reads numpy arrays directly.
 
-The data are the same reductions the static figures use: the per-cycle statistics, the
-whole-run min/max envelope (finer here, :data:`WHOLE_RUN_BUCKETS`, so zooming in shows detail),
-and the zoom window at full rate.
+The data are the reductions the static figures share: the per-cycle statistics, the whole-run
+min/max envelope (at the resolution it was computed, six times finer than the static figures
+draw it, so zooming in shows detail) and the zoom window at full rate.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 from markupsafe import Markup
 
 from edtest.constants import PCT_PER_UNIT
-from edtest.report.decimate import envelope_indices, minmax_envelope
+from edtest.report.decimate import minmax_envelope
 from edtest.signals import (
     COL_DC_CURRENT_A, COL_DEMAND_SPEED_KMH, COL_DEMAND_TORQUE_NM, COL_INVERTER_TEMP_C,
     COL_MEAS_SPEED_KMH, COL_MEAS_TORQUE_NM, COL_SOC, COL_WINDING_TEMP_C,
@@ -32,8 +32,6 @@ from edtest.signals import (
 if TYPE_CHECKING:
     from edtest.report.figures import RunPlots
 
-#: Buckets of the whole-run traces: 8000 min/max pairs (a 15 h run: one pair per 7 s).
-WHOLE_RUN_BUCKETS = 8000
 #: Buckets of a zoom window (300 s at 10 ms is 30 000 samples: every sample).
 WINDOW_BUCKETS = 20000
 
@@ -78,13 +76,11 @@ def whole_run(plots: RunPlots) -> Any:
     rec = plots.record
     if rec.n_steps < 2:
         return None
-    cols = [c for c, *_ in _WHOLE]
-    idx = envelope_indices(rec.data, WHOLE_RUN_BUCKETS, cols)  # one pass for every trace
     fig = make_subplots(rows=5, cols=1, shared_xaxes=True, vertical_spacing=0.03,
                         subplot_titles=_ROW_TITLES)
     scale = plots.ax.scale_s
-    for k, (c, name, unit, row, color) in enumerate(_WHOLE):
-        i = idx[:, k]
+    for c, name, unit, row, color in _WHOLE:
+        i = plots.fine_idx[c]  # the envelope the static figures were coarsened from
         i = i[np.concatenate([[True], np.diff(i) > 0])]
         y = rec.data[i, c] * (PCT_PER_UNIT if c == COL_SOC else 1.0)
         fig.add_scattergl(x=_f32(plots.t[i] / scale), y=_f32(y), name=name, row=row, col=1,

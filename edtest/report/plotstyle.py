@@ -75,9 +75,35 @@ def new_figure(height_cm: float, nrows: int = 1, ncols: int = 1, **kwargs: objec
     return fig, axes
 
 
+#: Traces with more points than this are drawn as an embedded 200 dpi image inside the SVG:
+#: axes, ticks and text stay vector (sharp at any zoom), the dense data cost a fraction to
+#: write, to read and to draw into the PDF (WeasyPrint draws SVG paths point by point).
+RASTER_POINTS = 400
+#: Markers are one SVG element each (and costlier to draw than a path's points): more than this
+#: many on one artist and it is rasterized too.
+RASTER_MARKERS = 20
+
+
+def rasterize_dense(fig: Figure) -> None:
+    """Mark the dense data artists of ``fig`` for rasterization (see :data:`RASTER_POINTS`)."""
+    from matplotlib.collections import Collection
+    from matplotlib.lines import Line2D
+
+    for artist in fig.findobj(lambda a: isinstance(a, (Line2D, Collection))):
+        if isinstance(artist, Line2D):
+            n = len(artist.get_xdata(orig=False))
+            markers = n if artist.get_marker() not in (None, "None", "", " ") else 0
+        else:
+            markers = len(artist.get_offsets())
+            n = max(markers, sum(len(p.vertices) for p in artist.get_paths()))
+        if n > RASTER_POINTS or markers > RASTER_MARKERS:
+            artist.set_rasterized(True)
+
+
 def save_svg(fig: Figure, path: Path) -> Path:
-    """Write ``fig`` as SVG (no timestamp, stable ids) and free it."""
+    """Write ``fig`` as SVG (no timestamp, stable ids; dense traces rasterized) and free it."""
     path.parent.mkdir(parents=True, exist_ok=True)
+    rasterize_dense(fig)
     fig.savefig(path, format="svg", metadata={"Date": None, "Creator": "edtest report"})
     if CHECK_LAYOUT:
         LAYOUT_PROBLEMS[path.name] = layout_problems(fig)
@@ -140,7 +166,7 @@ def pad_ylim(ax: Any, frac: float = 0.06, ref_span: float = 5.0) -> None:
 
     Horizontal reference lines (limits drawn with ``axhline``) are brought into view when that
     keeps the data at least 1/``ref_span`` of the axis height; otherwise their legend entry
-    says where they are ("above the axis"), so a limit is never silently missing.
+    says where they are ("above" the axis), so a limit is never silently missing.
     """
     lo, hi = np.inf, -np.inf
     x0, x1 = sorted(ax.get_xlim())
@@ -164,7 +190,7 @@ def pad_ylim(ax: Any, frac: float = 0.06, ref_span: float = 5.0) -> None:
         if new_hi - new_lo <= ref_span * span:
             lo, hi = new_lo, new_hi
         elif not line.get_label().startswith("_"):
-            line.set_label(f"{line.get_label()} ({'above' if y > hi else 'below'} the axis)")
+            line.set_label(f"{line.get_label()} ({'above' if y > hi else 'below'})")
     span = hi - lo if hi > lo else max(abs(hi), 1.0)
     ax.set_ylim(lo - frac * span, hi + frac * span)
 

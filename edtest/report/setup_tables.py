@@ -186,7 +186,7 @@ def latency_rows(setup: TestSetup) -> list[dict[str, Any]]:
     return [
         {"path": "speed (dynamometer)", "estimate_ms": c.speed_latency_s * MS_PER_S,
          "transport_ms": transport_ms, "jitter_ms": jitter_ms, "response_ms": speed_tau_ms,
-         "response": "speed-loop time constant 1/(2π f_bw)"},
+         "response": Markup("speed-loop time constant 1/(2π f<sub>bw</sub>)")},
         {"path": "torque (motor controller)", "estimate_ms": c.torque_latency_s * MS_PER_S,
          "transport_ms": transport_ms, "jitter_ms": jitter_ms,
          "response_ms": setup.eds.torque_t90_s * MS_PER_S, "response": "EDS torque t90"},
