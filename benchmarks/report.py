@@ -1,13 +1,20 @@
-"""Benchmark: write the whole run folder of a depletion run (report target: under 15 s).
+"""Benchmark: write the whole run folder of a depletion run (target: <= 5 s wall, <= 600 MB).
 
     python benchmarks/report.py [--plan testplans/ccbc_bus.yaml] [--synthetic] [--keep DIR]
 
-With the real pipeline in the tree (plan, SimBench, runner, metrics, checks) it runs the plan to
-its SOC threshold on the simulated bench (about 5 M control steps x 20 channels for the CCBC
-bus) and times ``edtest.report.write_run_folder`` on that record; ``--synthetic`` (or a tree
-without the runner) builds a record of the same size from the CCBC trace instead. Prints the
-page count, the render time (wall and CPU), the size of every file; the last line is one JSON
-object.
+With the real pipeline it runs the plan as the main job does (``edtest.session.execute_plan``:
+the depletion run to its SOC threshold on the simulated bench, about 5 M control steps x 20
+channels for the CCBC bus, the comparison cycle without preview, metrics, checks) and times
+``edtest.report.write_run_folder`` on that record; ``--synthetic`` builds a record of the same
+size from the CCBC trace instead. Prints the page count, the time of each step (summary.json
+``report.timing_s``), the render time (wall and CPU), the peak memory, the size of every file;
+the last line is one JSON object with ``render_wall_s`` and ``peak_rss_mb``.
+
+Memory: ``peak_rss_mb`` is the process's peak resident set while ``write_run_folder`` runs
+(the high-water mark is reset just before it, via ``/proc/self/clear_refs``), which includes
+the run record the caller holds (0.85 GB of float64 for the CCBC depletion run today);
+``report_added_mb`` is that peak minus the resident set before the call: what writing the
+folder itself costs.
 """
 
 from __future__ import annotations
@@ -22,22 +29,37 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+TARGET_S = 5.0  # write_run_folder of the depletion run, wall, this machine
+TARGET_MB = 600.0  # peak resident memory
 
 
 def real_run(plan_path: Path):
-    """(record, metrics, results, plan) of a real depletion run on the simulated bench."""
-    from edtest.bench.sim import SimBench
-    from edtest.checks.registry import run_checks
-    from edtest.metrics.core import compute_metrics
+    """(record, metrics, results, plan) of the plan run as the main job runs it (no report)."""
     from edtest.plan import load_plan
-    from edtest.run.runner import run_test
+    from edtest.session import BenchOptions, execute_plan
 
     plan = load_plan(plan_path)
-    setup = plan.to_setup()
-    with SimBench(setup) as bench:
-        record = run_test(setup, bench, meta=plan.meta())
-    metrics = compute_metrics(record)
-    return record, metrics, run_checks(plan, record, metrics), plan
+    run = execute_plan(plan, None, bench=BenchOptions("sim"), report_root=None)
+    if run.error is not None:
+        raise run.error
+    return run.record, run.metrics, run.results, plan
+
+
+def _rss_mb() -> tuple[float, float]:
+    """(current, peak) resident set of this process, MB (Linux /proc)."""
+    status = Path("/proc/self/status").read_text()
+    kb = {line.split(":")[0]: float(line.split()[1]) for line in status.splitlines()
+          if line.startswith(("VmRSS", "VmHWM"))}
+    return kb["VmRSS"] / 1024.0, kb["VmHWM"] / 1024.0
+
+
+def _reset_peak() -> bool:
+    """Reset the peak resident set to the current one (Linux); False if not possible."""
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+        return True
+    except OSError:
+        return False
 
 
 def synthetic_run(n_cycles: int):
@@ -76,11 +98,14 @@ def main(argv: list[str] | None = None) -> int:
 
     out_root = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="edtest-bench-"))
     try:
+        reset = _reset_peak()
+        rss0, _ = _rss_mb()
         c0, w0 = time.process_time(), time.perf_counter()
         folder = write_run_folder(
             record, metrics, results, plan_path=plan.path if plan else None,
             plan_text=plan.text if plan else "title: synthetic benchmark\n", out_root=out_root)
         wall_s, cpu_s = time.perf_counter() - w0, time.process_time() - c0
+        _, peak = _rss_mb()
         summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
         pages = summary["report"]["pdf_pages"]
         sizes = {p.relative_to(folder).as_posix(): p.stat().st_size
@@ -89,13 +114,23 @@ def main(argv: list[str] | None = None) -> int:
         for name, size in sizes.items():
             print(f"  {name:32s} {size / 1e6:10.3f} MB")
         print(f"report.pdf: {pages} pages (A4)")
+        steps = summary["report"].get("timing_s", {})
+        print("steps (s): " + ", ".join(f"{k} {v:.2f}" for k, v in steps.items()))
         load = os.getloadavg()[0]
         print(f"write_run_folder: {wall_s:.2f} s wall, {cpu_s:.2f} s CPU (all threads); "
-              f"target < 15 s wall; machine load average {load:.2f} on {os.cpu_count()} cores")
+              f"target <= {TARGET_S:g} s wall; machine load average {load:.2f} on "
+              f"{os.cpu_count()} cores")
+        print(f"memory: peak {peak:.0f} MB resident during write_run_folder (before: {rss0:.0f} MB"
+              f" holding the record); added by writing the folder: {peak - rss0:.0f} MB; target "
+              f"<= {TARGET_MB:g} MB" + ("" if reset else " (peak not reset: whole-process peak)"))
         result = {
             "source": source, "n_steps": record.n_steps, "n_channels": int(record.data.shape[1]),
+            "record_mb": round(record.data.nbytes / 1e6, 1),
             "pdf_pages": pages, "render_wall_s": round(wall_s, 3), "render_cpu_s": round(cpu_s, 3),
-            "target_s": 15.0, "within_target": wall_s < 15.0, "loadavg_1min": round(load, 2),
+            "steps_s": steps, "peak_rss_mb": round(peak, 1), "rss_before_mb": round(rss0, 1),
+            "report_added_mb": round(peak - rss0, 1), "target_s": TARGET_S,
+            "target_mb": TARGET_MB, "within_time_target": wall_s <= TARGET_S,
+            "within_memory_target": peak <= TARGET_MB, "loadavg_1min": round(load, 2),
             "sizes_bytes": sizes, "total_bytes": sum(sizes.values()),
         }
     finally:

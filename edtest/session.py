@@ -117,7 +117,9 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
     except Exception as error:  # noqa: BLE001 - kept, so that the plan's checks fail, not re-run
         run.error = error
         return run
-    with _phase(progress, "metrics"):
+    from edtest.report.identity import cycles_text
+
+    with _phase(progress, "metrics", done=cycles_text(run.record, soc=True)):
         run.metrics = compute_metrics(run.record, **_segment_weighting(setup.cycle,
                                                                        plan.cycle.vehicle_class))
     if plan.control.compare_without_preview and not run.record.stop.aborted:
@@ -248,10 +250,11 @@ def summary_lines(run: PlanRun) -> list[str]:
     return lines
 
 
-def _phase(progress: ProgressFn | None, name: str) -> Any:
-    """``progress.phase(name)`` when the progress shows phases, else a no-op context."""
+def _phase(progress: ProgressFn | None, name: str, done: str | None = None) -> Any:
+    """``progress.phase(name, done)`` when the progress shows phases, else a no-op context."""
     phase = getattr(progress, "phase", None)
-    return phase(name) if phase is not None else nullcontext()
+    return phase(name, done) if phase is not None else nullcontext()
+
 
 
 class ProgressLine:
@@ -278,14 +281,16 @@ class ProgressLine:
         self.current: str | None = None  # the phase running, if any
         self.last: tuple[int, float, float] | None = None  # last (cycle, SOC, elapsed) shown
 
-    def phase(self, name: str) -> Any:
-        """Context: ``edtest bus: <name> …`` while it runs, ``<name> done in 1.2 s`` after."""
+    def phase(self, name: str, done: str | None = None) -> Any:
+        """Context: ``edtest bus: <name> …`` while it runs, ``<name> done in 1.2 s`` after;
+        the first phase first ends the cycle line (``done``: what the run drove)."""
         @contextmanager
         def running() -> Any:
             if self.current is None and self.last is not None:  # the cycles are over
                 k, soc, elapsed = self.last
-                self._put(f"edtest {self.label}: cycles done: {k + 1} driven, SOC "
-                          f"{100 * soc:.1f} %, {hms(elapsed)}", final=True)
+                what = done or f"{k + 1} driven, SOC {100 * soc:.1f} %"
+                self._put(f"edtest {self.label}: cycles done: {what}, {hms(elapsed)}",
+                          final=True)
             self.current, t0 = name, time.monotonic()
             if self.tty:
                 self._put(f"edtest {self.label}: {name} …", final=False)

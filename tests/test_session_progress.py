@@ -53,7 +53,7 @@ def test_phases_after_the_cycles_end_with_their_time_and_leave_no_stale_line(
     progress = ProgressLine("bus", TestSetup(), term.write, tty=True)
     progress(0, 1.0, 1.0, 9.0)
     progress(40, 0.2, 18.0, 0.0)  # the last cycle: "ETA 0:00:00"
-    with progress.phase("metrics"):
+    with progress.phase("metrics", done="40 whole cycles, stopped 479 s into cycle 41, SOC 20.0 %"):
         pass
     with progress.phase("comparison cycle without preview"):
         progress(0, 1.0, 0.1, 5.0)  # the comparison run's own progress: not a new cycle line
@@ -62,7 +62,8 @@ def test_phases_after_the_cycles_end_with_their_time_and_leave_no_stale_line(
     progress.close()
     screen = "".join(term.out)
     lines = [seg.split("\r")[-1].strip() for seg in screen.split("\n")]  # what stays on screen
-    assert lines[0].startswith("edtest bus: cycles done: 41 driven, SOC 20.0 %, 0:00:18")
+    assert lines[0].startswith("edtest bus: cycles done: 40 whole cycles, stopped 479 s into "
+                               "cycle 41, SOC 20.0 %, 0:00:18")
     assert lines[1].startswith("edtest bus: metrics done in ")
     assert lines[2].startswith("edtest bus: comparison cycle without preview done in ")
     assert lines[3].startswith("edtest bus: report done in ")

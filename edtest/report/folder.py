@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import shutil
+import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -148,6 +149,7 @@ def write_run_folder(
     Path
         The run folder.
     """
+    clock = _Clock()
     plan = idn.resolve_plan(record.meta, plan_path, plan_text)
     ident = idn.identity(record, plan)
     folder = make_folder(Path(out_root), ident["plan_name"], record.meta, name)
@@ -168,26 +170,52 @@ def write_run_folder(
             (folder / "plan.yaml").unlink()
         can_logs = _move_can_logs(record, folder)
         plots = RunPlots(record, folder, results)  # the record reduced once, for every figure
+        clock.lap("reduce")
         figures = plots.all()
+        clock.lap("figures")
         views = interactive_figures(plots)
+        clock.lap("interactive")
         hashes = {k: f.result() for k, f in futures.items()}
+        clock.lap("data_files_wait")
     files = _files(folder, hashes, figures, can_logs, bool(plan.content), pdf)
     ctx = run_context(record, metrics, results, ident, plan, figures, files, can_logs)
     ctx["cycle_rows"] = cycle_rows(plots.stats)
     html = render_html("run.html.j2", {**ctx, "interactive": views, "plotly_js": plotly_js()},
                        folder / "report.html")
+    clock.lap("html")
     # The PDF: the same template and context, without the screen-only interactive part.
     pages = render_pdf(html, folder / "report.pdf", render_text(
         "run.html.j2", {**ctx, "interactive": [], "plotly_js": ""})) if pdf else None
+    clock.lap("pdf")
     summary = build_summary(
         identity=ident, verdict=ctx["verdict"], stop=ctx["stop"], results=results,
         metrics=metrics, road_test=ctx["table2_rows"], setup=record.setup,
         timing=ctx["timing"], can_log=can_logs[0] if can_logs else None,
         files=_final_files(folder, files),
-        extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures]}},
+        extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures],
+                          "timing_s": clock.laps}},
     )
     write_summary(summary, folder / "summary.json")
     return folder
+
+
+class _Clock:
+    """Wall time of each step of writing the folder, and the CPU time the calling thread spent
+    in it (on a loaded machine the wall time of a step can be several times its CPU time), s;
+    ``summary.json`` report.timing_s."""
+
+    def __init__(self) -> None:
+        self.t0 = self.last = time.perf_counter()
+        self.c0 = self.clast = time.thread_time()
+        self.laps: dict[str, float] = {}
+
+    def lap(self, name: str) -> None:
+        now, cpu = time.perf_counter(), time.thread_time()
+        self.laps[name] = round(now - self.last, 3)
+        self.laps[f"{name}_cpu"] = round(cpu - self.clast, 3)
+        self.laps["total"] = round(now - self.t0, 3)
+        self.laps["total_cpu"] = round(cpu - self.c0, 3)
+        self.last, self.clast = now, cpu
 
 
 def _files(folder: Path, hashes: dict[str, str], figures: list[FigureSpec],

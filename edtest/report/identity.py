@@ -193,10 +193,11 @@ def run_timestamp(meta: dict[str, Any]) -> str:
     return when.strftime("%Y%m%d-%H%M%S")
 
 
-def cycles_text(record: RunRecord) -> str:
+def cycles_text(record: RunRecord, soc: bool = False) -> str:
     """How many cycles the run drove, in the one wording the report and the terminal use:
-    ``"40 whole cycles, stopped 479 s into cycle 41"`` or ``"2 whole cycles"``."""
-    from edtest.signals import COL_CYCLE_TIME_S
+    ``"40 whole cycles, stopped 479 s into cycle 41"`` or ``"2 whole cycles"`` (``soc``: with
+    ``", SOC 20.0 %"`` at the last sample)."""
+    from edtest.signals import COL_CYCLE_TIME_S, COL_SOC
 
     n = int(record.cycles_completed)
     text = f"{n} whole cycle{'' if n == 1 else 's'}"
@@ -204,4 +205,6 @@ def cycles_text(record: RunRecord) -> str:
     if k >= n and record.n_steps:  # stopped inside a cycle it did not finish
         into = float(record.data[-1, COL_CYCLE_TIME_S])
         text += f", stopped {into:.0f} s into cycle {k + 1}"
+    if soc and record.n_steps:
+        text += f", SOC {100 * float(record.data[-1, COL_SOC]):.1f} %"
     return text

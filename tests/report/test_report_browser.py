@@ -6,6 +6,8 @@ Chromium (Debian ``chromium``) and poppler-utils (``pdftoppm``, ``pdftotext``) a
 
 from __future__ import annotations
 
+import os
+import re
 import shutil
 from pathlib import Path
 
@@ -16,8 +18,11 @@ from report_synth import synthetic_metrics, synthetic_record, synthetic_results
 from edtest.report import write_run_folder
 from edtest.vectors import STATUS_CURRENT_LIMITED
 
-needs_chromium = pytest.mark.skipif(chromium() is None, reason="chromium not installed")
-needs_poppler = pytest.mark.skipif(shutil.which("pdftoppm") is None,
+#: CI installs both (.ci/run) and sets this: there a missing tool is a failure, not a skip.
+REQUIRED = os.environ.get("EDTEST_REQUIRE_BROWSER") == "1"
+needs_chromium = pytest.mark.skipif(chromium() is None and not REQUIRED,
+                                    reason="chromium not installed")
+needs_poppler = pytest.mark.skipif(shutil.which("pdftoppm") is None and not REQUIRED,
                                    reason="pdftoppm (poppler-utils) not installed")
 
 
@@ -93,3 +98,13 @@ def test_no_page_holds_a_lone_leftover_table_row(depletion_folder: Path) -> None
             assert _forced_break_after(pages, k), f"page {page.number}: {page.lines}"
     html = (depletion_folder / "report.html").read_text(encoding="utf-8")
     assert '<tbody class="keep">' in html  # a long table's last rows are kept together
+
+
+def test_html_holds_plotly_once_and_no_network_reference(depletion_folder: Path) -> None:
+    html = (depletion_folder / "report.html").read_text(encoding="utf-8")
+    assert len(re.findall(r"plotly\.js v\d", html)) == 1  # inlined once, not per figure
+    assert html.count('class="iv"') == 3 and html.count('edtestPlot("iv-') == 3
+    assert not re.search(r"<script[^>]+src=", html)  # nothing to fetch: opens without a server
+    figures = html.rsplit("<script>", 1)[1]  # the figures' data: nothing to load from anywhere
+    assert "edtestPlot(" in figures and "http" not in figures
+    assert "@media print { .interactive { display: none; } }" in html
