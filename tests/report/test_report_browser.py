@@ -69,7 +69,7 @@ def test_html_layout_in_chromium(depletion_folder: Path, width_px: int) -> None:
 
 def _forced_break_after(pages: list, k: int) -> bool:
     """Page k+1 starts a section that begins on a new page (or page k is the last)."""
-    starts = ("1 Test set-up", "5 Plots", "Appendix: the plan as run")
+    starts = ("1 Test set-up", "Appendix: the plan as run")
     return k + 1 == len(pages) or bool(pages[k + 1].lines) and pages[k + 1].lines[0].strip(
     ).startswith(starts)
 
