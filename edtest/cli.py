@@ -7,6 +7,7 @@ Subcommands, each a thin adapter onto the stage that does the work::
     edtest plan validate testplans/ccbc_bus.yaml
     edtest plan schema
     edtest cycles            (the built-in cycle library with its statistics)
+    edtest sweep testplans/sweeps/bus_payload_ratio.yaml [--scheduler ADDRESS]
 
 Exit codes: 0 success, 1 a check failed or the run was aborted, 2 bad command line (argparse),
 4 bad input (plan, vehicle file, cycle, bench spec), with one line naming file, line and field.
@@ -47,10 +48,13 @@ def _demand(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from edtest.session import BenchOptions, run_plan_file
+    from edtest.session import BenchOptions, option_errors, run_plan_file
 
     bench = BenchOptions(args.bench, None if args.bench_profile is None else Path(args.bench_profile),
                          True if args.realtime else None)
+    problems = option_errors(bench, Path(args.report_dir))
+    if problems:
+        raise InputError("; ".join(problems))
     outcome = run_plan_file(Path(args.plan), bench=bench, report_dir=Path(args.report_dir),
                             pdf=not args.no_pdf, progress_stream=sys.stderr)
     print(outcome.summary_text())
@@ -116,6 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("plugins", help="list the installed benches, check types and battery models")
     p.set_defaults(func=_plugins)
+
+    from edtest.sweep.cli import add_parser as add_sweep
+
+    add_sweep(sub)
     return parser
 
 

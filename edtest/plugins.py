@@ -115,6 +115,9 @@ def resolve_bench(spec: str) -> tuple[EntryPoint, str]:
     if name in found:
         return found[name], args
     if not sep and BARE_NAME_BENCH in found:
+        from edtest.bench.factory import check_bare_name
+
+        check_bare_name(spec, tuple(sorted(n for n in found if n != BARE_NAME_BENCH)))
         return found[BARE_NAME_BENCH], text
     import can
 

@@ -11,6 +11,10 @@
         plan.yaml          the plan exactly as run (byte-identical)
         figures/*.svg      the plots (matplotlib, SVG)
         <can log>          the CAN trace (BLF/ASC) when the bench recorded one
+        INCOMPLETE.json    only while the folder is written, or if writing it was interrupted
+
+Every file is written under a temporary name and renamed when complete (:mod:`edtest.fsutil`);
+the marker is written first and removed last, so a folder without it is complete.
 
 The data files are written in worker threads (asammdf's deflate and pyarrow release the GIL)
 while the figures are drawn, so a depletion run's folder is written in a few seconds.
@@ -26,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from edtest.checks.result import CheckResult
+from edtest.fsutil import atomic_path, atomic_write_bytes, run_folder_writing
 from edtest.metrics import Metric
 from edtest.report import identity as idn
 from edtest.report.context import run_context
@@ -36,6 +41,7 @@ from edtest.report.formatting import safe_filename
 from edtest.report.interactive import interactive_figures, plotly_js
 from edtest.report.render import render_html, render_pdf, render_text
 from edtest.report.results import cycle_rows
+from edtest.report.safety import safety_record
 from edtest.report.summary import build_summary, write_summary
 from edtest.record import RunRecord
 
@@ -68,7 +74,8 @@ def _file_entry(folder: Path, path: Path, content: str, *, hashed: bool = True) 
 def make_folder(out_root: Path, plan_name: str, meta: dict[str, Any], name: str | None) -> Path:
     """Create the run folder: ``name`` exactly if given (reused), else ``<plan>-<timestamp>``.
 
-    A generated name that exists already gets ``-2``, ``-3`` … appended.
+    A generated name that exists already gets ``-2``, ``-3`` … appended; the name is claimed by
+    the ``mkdir`` itself, so parallel sessions (``pytest -n``) never share a folder.
     """
     out_root = Path(out_root)
     if name:
@@ -76,13 +83,15 @@ def make_folder(out_root: Path, plan_name: str, meta: dict[str, Any], name: str 
         folder.mkdir(parents=True, exist_ok=True)
         return folder
     base = f"{safe_filename(plan_name or 'run')}-{idn.run_timestamp(meta)}"
-    folder = out_root / base
-    k = 2
-    while folder.exists():
-        folder = out_root / f"{base}-{k}"
-        k += 1
-    folder.mkdir(parents=True)
-    return folder
+    out_root.mkdir(parents=True, exist_ok=True)
+    folder, k = out_root / base, 2
+    while True:
+        try:
+            folder.mkdir()
+            return folder
+        except FileExistsError:
+            folder = out_root / f"{base}-{k}"
+            k += 1
 
 
 def _move_can_logs(record: RunRecord, folder: Path) -> list[dict[str, Any]]:
@@ -100,7 +109,8 @@ def _move_can_logs(record: RunRecord, folder: Path) -> list[dict[str, Any]]:
             continue
         dst = folder / src.name
         if src.resolve() != dst.resolve():
-            shutil.move(src, dst)
+            with atomic_path(dst) as tmp:  # a copy across file systems is never half a log
+                shutil.move(src, tmp)
         out.append({"name": dst.name, "bytes": dst.stat().st_size, "source": str(src)})
     return out
 
@@ -153,49 +163,51 @@ def write_run_folder(
     plan = idn.resolve_plan(record.meta, plan_path, plan_text)
     ident = idn.identity(record, plan)
     folder = make_folder(Path(out_root), ident["plan_name"], record.meta, name)
-    figdir = folder / "figures"
-    if figdir.is_dir():
-        for old in figdir.glob("*.svg"):
-            old.unlink()
-    with ThreadPoolExecutor(max_workers=2, thread_name_prefix="edtest-report") as pool:
-        futures: dict[str, Future[str]] = {
-            "signals.mf4": pool.submit(_data_file, write_mdf4, record, folder / "signals.mf4",
-                                       ident),
-            "signals.parquet": pool.submit(_data_file, write_parquet, record,
-                                           folder / "signals.parquet", ident),
-        }
-        if plan.content:
-            (folder / "plan.yaml").write_bytes(plan.content)
-        elif (folder / "plan.yaml").exists():  # a reused folder: no stale plan beside this run
-            (folder / "plan.yaml").unlink()
-        can_logs = _move_can_logs(record, folder)
-        plots = RunPlots(record, folder, results)  # the record reduced once, for every figure
-        clock.lap("reduce")
-        figures = plots.all()
-        clock.lap("figures")
-        views = interactive_figures(plots)
-        clock.lap("interactive")
-        hashes = {k: f.result() for k, f in futures.items()}
-        clock.lap("data_files_wait")
-    files = _files(folder, hashes, figures, can_logs, bool(plan.content), pdf)
-    ctx = run_context(record, metrics, results, ident, plan, figures, files, can_logs)
-    ctx["cycle_rows"] = cycle_rows(plots.stats)
-    html = render_html("run.html.j2", {**ctx, "interactive": views, "plotly_js": plotly_js()},
-                       folder / "report.html")
-    clock.lap("html")
-    # The PDF: the same template and context, without the screen-only interactive part.
-    pages = render_pdf(html, folder / "report.pdf", render_text(
-        "run.html.j2", {**ctx, "interactive": [], "plotly_js": ""})) if pdf else None
-    clock.lap("pdf")
-    summary = build_summary(
-        identity=ident, verdict=ctx["verdict"], stop=ctx["stop"], results=results,
-        metrics=metrics, road_test=ctx["table2_rows"], setup=record.setup,
-        timing=ctx["timing"], can_log=can_logs[0] if can_logs else None,
-        files=_final_files(folder, files),
-        extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures],
-                          "timing_s": clock.laps}},
-    )
-    write_summary(summary, folder / "summary.json")
+    with run_folder_writing(folder, "the run folder"):
+        figdir = folder / "figures"
+        if figdir.is_dir():
+            for old in figdir.glob("*.svg"):
+                old.unlink()
+        with ThreadPoolExecutor(max_workers=2, thread_name_prefix="edtest-report") as pool:
+            futures: dict[str, Future[str]] = {
+                "signals.mf4": pool.submit(_data_file, write_mdf4, record, folder / "signals.mf4",
+                                           ident),
+                "signals.parquet": pool.submit(_data_file, write_parquet, record,
+                                               folder / "signals.parquet", ident),
+            }
+            if plan.content:
+                atomic_write_bytes(folder / "plan.yaml", plan.content)
+            elif (folder / "plan.yaml").exists():  # a reused folder: no stale plan beside this run
+                (folder / "plan.yaml").unlink()
+            can_logs = _move_can_logs(record, folder)
+            plots = RunPlots(record, folder, results)  # the record reduced once, for all figures
+            clock.lap("reduce")
+            figures = plots.all()
+            clock.lap("figures")
+            views = interactive_figures(plots)
+            clock.lap("interactive")
+            hashes = {k: f.result() for k, f in futures.items()}
+            clock.lap("data_files_wait")
+        files = _files(folder, hashes, figures, can_logs, bool(plan.content), pdf)
+        ctx = run_context(record, metrics, results, ident, plan, figures, files, can_logs)
+        ctx["cycle_rows"] = cycle_rows(plots.stats)
+        html = render_html("run.html.j2", {**ctx, "interactive": views,
+                                           "plotly_js": plotly_js()}, folder / "report.html")
+        clock.lap("html")
+        # The PDF: the same template and context, without the screen-only interactive part.
+        pages = render_pdf(html, folder / "report.pdf", render_text(
+            "run.html.j2", {**ctx, "interactive": [], "plotly_js": ""})) if pdf else None
+        clock.lap("pdf")
+        summary = build_summary(
+            identity=ident, verdict=ctx["verdict"], stop=ctx["stop"], results=results,
+            metrics=metrics, road_test=ctx["table2_rows"], setup=record.setup,
+            timing=ctx["timing"], can_log=can_logs[0] if can_logs else None,
+            files=_final_files(folder, files),
+            extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures],
+                              "timing_s": clock.laps},
+                   "safety": safety_record(record)},
+        )
+        write_summary(summary, folder / "summary.json")
     return folder
 
 

@@ -24,6 +24,7 @@ import matplotlib as mpl  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from edtest.constants import S_PER_H, S_PER_MIN  # noqa: E402
+from edtest.fsutil import atomic_path  # noqa: E402
 
 #: Text width of the report page, cm (A4 210 mm minus 2 x 16 mm margins is 178 mm).
 FIG_WIDTH_CM = 17.0
@@ -104,7 +105,8 @@ def save_svg(fig: Figure, path: Path) -> Path:
     """Write ``fig`` as SVG (no timestamp, stable ids; dense traces rasterized) and free it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     rasterize_dense(fig)
-    fig.savefig(path, format="svg", metadata={"Date": None, "Creator": "edtest report"})
+    with atomic_path(path, durable=False) as tmp:  # figures are redrawn from the data
+        fig.savefig(tmp, format="svg", metadata={"Date": None, "Creator": "edtest report"})
     if CHECK_LAYOUT:
         LAYOUT_PROBLEMS[path.name] = layout_problems(fig)
     fig.clear()

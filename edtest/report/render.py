@@ -9,6 +9,7 @@ from typing import Any
 from jinja2 import Environment, PackageLoader, StrictUndefined
 from markupsafe import Markup
 
+from edtest.fsutil import atomic_path, atomic_write_text
 from edtest.report.formatting import fmt_bytes, fmt_fixed, fmt_num, fmt_qty, fmt_unit
 
 _ENV: Environment | None = None
@@ -44,7 +45,7 @@ def render_text(template: str, context: dict[str, Any]) -> str:
 
 def render_html(template: str, context: dict[str, Any], path: Path) -> Path:
     """Render ``template`` with ``context`` (plus the stylesheet) to ``path`` (UTF-8)."""
-    path.write_text(render_text(template, context), encoding="utf-8")
+    atomic_write_text(path, render_text(template, context))
     return path
 
 
@@ -64,5 +65,6 @@ def render_pdf(html_path: Path, pdf_path: Path, html_text: str | None = None) ->
         document = HTML(string=html_text, base_url=str(html_path.parent) + "/").render()
     else:
         document = HTML(filename=str(html_path), base_url=str(html_path.parent)).render()
-    document.write_pdf(str(pdf_path))
+    with atomic_path(pdf_path) as tmp:
+        document.write_pdf(str(tmp))
     return len(document.pages)

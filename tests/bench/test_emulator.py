@@ -23,6 +23,7 @@ PROFILE = load_profile()
 SETUP = TestSetup()
 COMMANDS = {
     "DynoCmd": {"speed_cmd_rpm": 500.0, "dyno_ramp_rate_rpm_per_s": 1000.0, "dyno_mode": "run"},
+    "EStop": {"emergency_stop": "clear"},
     "EdsCmd": {"torque_cmd_nm": 200.0, "eds_mode": "run"},
     "BsimCmd": {"bat_voltage_cmd_v": 672.0, "bat_resistance_cmd_ohm": 0.06, "bat_mode": "run"},
     "BsimLimits": {"bat_max_discharge_cmd_a": 600.0, "bat_max_charge_cmd_a": 400.0},
@@ -81,7 +82,8 @@ def test_one_tick_per_complete_command_set() -> None:
 @pytest.mark.parametrize("corrupt,skip,faults", [
     ("EdsCmd", False, {"eds": "EdsCmd: bad checksum"}),
     (None, True, {"dyno": "DynoCmd: alive counter 0 -> 2", "eds": "EdsCmd: alive counter 0 -> 2",
-                  "bat": "BsimCmd: alive counter 0 -> 2"}),
+                  "bat": "BsimCmd: alive counter 0 -> 2",
+                  "estop": "EStop: alive counter 0 -> 2"}),  # a bad e-stop frame trips the chain
 ])
 def test_the_devices_check_the_command_frames(corrupt, skip, faults) -> None:
     ctl = Controller()
@@ -140,3 +142,26 @@ def test_command_line_runs_until_ctrl_c() -> None:
     assert proc.returncode == 0
     assert "Traceback" not in rest
     assert rest.startswith("edtest.emulate: stopped after ")
+
+
+def test_a_starved_emulator_keeps_plant_time_on_the_wall_clock(monkeypatch) -> None:
+    """Every wake-up 40 ms late (a loaded machine): the plant still runs one tick per 10 ms of
+    wall clock (it catches up), so an emulated shaft does not slow down with its thread."""
+    import time as _time
+
+    import edtest.bench.emulator as emu_module
+
+    real_sleep = _time.sleep
+    monkeypatch.setattr(emu_module.time, "sleep", lambda s: real_sleep(s + 0.04))
+    ctl = Controller()
+    try:
+        t0 = _time.perf_counter()
+        ctl.emulator.start()
+        real_sleep(1.0)
+        ctl.emulator._stop.set()
+        ctl.emulator._thread.join(timeout=2.0)
+        elapsed = _time.perf_counter() - t0
+    finally:
+        ctl.close()
+    ticks_due = elapsed / SETUP.control.dt_s
+    assert ctl.emulator.tick >= 0.85 * ticks_due  # skipping instead would give ~ 1/5 of them

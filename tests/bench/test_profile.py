@@ -44,9 +44,9 @@ def _line_of(path: Path, needle: str) -> int:
 
 def test_default_profile_binds_every_message() -> None:
     p = load_profile()
-    assert [c.name for c in p.commands] == ["DynoCmd", "EdsCmd", "BsimCmd", "BsimLimits"]
+    assert [c.name for c in p.commands] == ["EStop", "DynoCmd", "EdsCmd", "BsimCmd", "BsimLimits"]
     assert [c.name for c in p.feedback] == ["DynoFb", "EdsFb", "EdsDcLink", "EdsTemp", "BsimFb"]
-    assert [c.frame_id for c in p.commands] == [0x100, 0x110, 0x120, 0x121]
+    assert [c.frame_id for c in p.commands] == [0x080, 0x100, 0x110, 0x120, 0x121]
     assert all(c.cycle_time_s == pytest.approx(0.010) for c in p.commands + p.feedback)
     assert all(c.alive_modulo == 16 and c.checksum_algorithm == "crc8_sae_j1850"
                for c in p.commands + p.feedback)
@@ -131,6 +131,10 @@ def test_lab_dbc_runs_the_same_exchange_as_the_shipped_dbc(tmp_path: Path) -> No
      "feedback.EdsFb.signals.speed_rpm: 'speed_rpm' is already mapped (line {first})"),
     ("  BsimLimits:\n", "  BsimLimits:\n    cycle_time_s: -1\n", "cycle_time_s: -1",
      "commands.BsimLimits.cycle_time_s: input should be greater than 0, got -1"),
+    ("      speed_rpm: DynoFb_Speed ", "      speed_rpm: {signal: DynoFb_Speed, factor: .nan} ",
+     "speed_rpm:", "feedback.DynoFb.signals.speed_rpm.factor: input should be a finite number"),
+    ("  follow_time_s: 0.3 ", "  follow_time_s: .inf ", "follow_time_s:",
+     "safe_stop.follow_time_s: input should be a finite number"),
 ])
 def test_profile_errors_name_file_line_and_field(tmp_path: Path, old: str, new: str,
                                                  line_needle: str, expected: str) -> None:
