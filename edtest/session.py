@@ -12,6 +12,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
@@ -159,12 +160,17 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
     except (Exception, KeyboardInterrupt) as error:  # noqa: BLE001 - kept, so the checks fail
         run.error = error if isinstance(error, Exception) else RunAborted(_signal_text(error))
         return run
+    from edtest.report.identity import cycles_text
+
     try:
-        run.metrics = compute_metrics(record, **_segment_weighting(setup.cycle,
-                                                                   plan.cycle.vehicle_class))
+        with _phase(progress, "metrics", done=cycles_text(record, soc=True)):
+            run.metrics = compute_metrics(record, **_segment_weighting(
+                setup.cycle, plan.cycle.vehicle_class))
         if plan.control.compare_without_preview and not record.stop.aborted:
-            _baseline_without_preview(run, record, setup, progress)
-        run.results = run_checks(plan, record, run.metrics)
+            with _phase(progress, "comparison cycle without preview"):
+                _baseline_without_preview(run, record, setup, progress)
+        with _phase(progress, "checks"):
+            run.results = run_checks(plan, record, run.metrics)
     except KeyboardInterrupt as interrupt:  # after the run: keep the record, say so, no checks
         run.error = RunAborted(f"{_signal_text(interrupt)} while computing the metrics and checks "
                                f"(the run itself ended: {record.stop.message})")
@@ -173,7 +179,8 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
     if report_root is None:
         run.report_error = "not written (--no-report)"
     else:
-        _write_report(run, record, report_root, pdf)
+        with _phase(progress, "report"):
+            _write_report(run, record, report_root, pdf)
         try:  # the CAN log was moved into the run folder: drop the emptied staging folder
             if staging is not None:
                 staging.rmdir()
@@ -306,13 +313,15 @@ def summary_lines(run: PlanRun) -> list[str]:
         v = m[key].value if key in m else math.nan
         return "n/a" if not math.isfinite(v) else format(v * scale, spec)
 
+    from edtest.report.identity import cycles_text
+
     failed = [r.name for r in run.results if not r.passed]
     passed = len(run.results) - len(failed)
     stop = rec.stop
     lines = [
         head,
-        f"  stop: {'ABORTED: ' if stop.aborted else ''}{stop.message} after {rec.cycles_completed} "
-        f"cycle(s), {val('distance_km', '.1f')} km, {val('duration_s', '.0f')} s",
+        f"  stop: {'ABORTED: ' if stop.aborted else ''}{stop.message}; {cycles_text(rec)}, "
+        f"{val('distance_km', '.1f')} km, {val('duration_s', '.0f')} s",
         f"  energy {val('consumption_kwh_per_100km', '.1f')} kWh/100 km (DC side), regen "
         f"{val('regen_share_pct', '.1f')} %, final SOC {val('soc_final', '.1f', 100.0)} %",
         f"  speed tracking RMS {val('speed_rms_kmh', '.4g')} km/h, in band "
@@ -331,12 +340,21 @@ def summary_lines(run: PlanRun) -> list[str]:
     return lines
 
 
+def _phase(progress: ProgressFn | None, name: str, done: str | None = None) -> Any:
+    """``progress.phase(name, done)`` when the progress shows phases, else a no-op context."""
+    phase = getattr(progress, "phase", None)
+    return phase(name, done) if phase is not None else nullcontext()
+
+
+
 class ProgressLine:
     """The live line: ``ccbc_bus: cycle 3 of ~27  SOC 91.2 %  elapsed 0:00:02  ETA 0:00:19``.
 
     ``write(text, newline)`` puts it out: on a terminal it overwrites itself (at most 5 times a
     second); otherwise a new line at most every 5 s. ``n`` is the plan's cycle count, or estimated
-    from the SOC drop per finished cycle.
+    from the SOC drop per finished cycle. After the cycles, :meth:`phase` shows each phase
+    (metrics, comparison cycle, report) while it runs and ends it with its elapsed time, so the
+    last line on the terminal is never stale.
     """
 
     TTY_EVERY_S = 0.2  # redraw period on a terminal, s
@@ -350,6 +368,38 @@ class ProgressLine:
         self.soc0: float | None = None
         self.cycle_start: dict[int, float] = {}
         self.shown = False
+        self.current: str | None = None  # the phase running, if any
+        self.last: tuple[int, float, float] | None = None  # last (cycle, SOC, elapsed) shown
+
+    def phase(self, name: str, done: str | None = None) -> Any:
+        """Context: ``edtest bus: <name> …`` while it runs, ``<name> done in 1.2 s`` after;
+        the first phase first ends the cycle line (``done``: what the run drove)."""
+        @contextmanager
+        def running() -> Any:
+            if self.current is None and self.last is not None:  # the cycles are over
+                k, soc, elapsed = self.last
+                what = done or f"{k + 1} driven, SOC {100 * soc:.1f} %"
+                self._put(f"edtest {self.label}: cycles done: {what}, {hms(elapsed)}",
+                          final=True)
+            self.current, t0 = name, time.monotonic()
+            if self.tty:
+                self._put(f"edtest {self.label}: {name} …", final=False)
+            try:
+                yield
+            finally:
+                self.current = None
+                self._put(f"edtest {self.label}: {name} done in {time.monotonic() - t0:.1f} s",
+                          final=True)
+                self.last = None
+        return running()
+
+    def _put(self, line: str, final: bool) -> None:
+        """Show ``line``: overwriting the live line on a terminal; ``final`` ends it."""
+        if self.tty:
+            self.write("\r" + line.ljust(78), final)
+            self.shown = not final
+        else:
+            self.write(line, True)
 
     def estimate_cycles(self, cycle_index: int, soc: float) -> str:
         """The cycle count to the end, as text: exact, ``~n`` estimated, or ``?``."""
@@ -366,6 +416,9 @@ class ProgressLine:
         return f"~{cycle_index + max(1, math.ceil(left - 1e-9))}"
 
     def __call__(self, cycle_index: int, soc: float, elapsed_s: float, eta_s: float) -> None:
+        if self.current is not None:  # a run inside a phase (the comparison cycle)
+            return
+        self.last = (int(cycle_index), soc, elapsed_s)
         if self.soc0 is None:
             self.soc0 = soc
         n = self.estimate_cycles(int(cycle_index), soc)

@@ -155,7 +155,7 @@ def test_every_way_out_ends_in_the_safe_state(tmp_path: Path, phase: str, what: 
         assert "interrupted by the operator (SIGTERM) while computing the metrics" in text
     if phase == "report":
         folder = next(p for p in (tmp_path / "reports").iterdir() if p.is_dir()
-                      and p.name != "can-logs")
+                      and not p.name.startswith("can-logs"))
         assert (folder / "INCOMPLETE.json").is_file()
         assert not [f for f in folder.rglob("*") if ".part-" in f.name]  # nothing half-written
         if (folder / "signals.parquet").exists():  # finished by its worker: then it is whole

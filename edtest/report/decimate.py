@@ -44,7 +44,8 @@ def minmax_envelope(
     return t[idx], y[idx]
 
 
-def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS) -> np.ndarray:
+def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS,
+                     columns: list[int] | None = None) -> np.ndarray:
     """Sample indices of the min/max envelope of every column of ``data`` at once.
 
     Parameters
@@ -53,6 +54,9 @@ def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS) -> np.n
         Samples [n, k] (a run record's row-major array: read once, in cache-sized chunks).
     n_buckets
         Buckets per column.
+    columns
+        Only these columns of ``data`` (taken chunk by chunk: no copy of the whole columns);
+        the result's columns are in this order.
 
     Returns
     -------
@@ -61,7 +65,12 @@ def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS) -> np.n
         the tail bucket's, then the last index (repeats possible). For ``n <= 2 * n_buckets``
         every index.
     """
-    n, k = data.shape
+    n = data.shape[0]
+    k = data.shape[1] if columns is None else len(columns)
+
+    def rows(a: int, b: int) -> np.ndarray:
+        return data[a:b] if columns is None else data[a:b][:, columns]
+
     if n <= 2 * n_buckets or n_buckets < 1:
         return np.repeat(np.arange(n)[:, None], k, axis=1)
     size = -(-n // n_buckets)  # ceil
@@ -70,10 +79,10 @@ def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS) -> np.n
     step = max(1, (1 << 21) // (size * k))  # ~16 MB of record per chunk
     for b0 in range(0, n_full, step):
         b1 = min(b0 + step, n_full)
-        parts.append(_extremes(data[b0 * size:b1 * size].reshape(b1 - b0, size, k), b0 * size,
-                               size))
+        parts.append(_extremes(rows(b0 * size, b1 * size).reshape(b1 - b0, size, k),
+                               b0 * size, size))
     if n_full * size < n:  # the tail bucket
-        tail = data[n_full * size:]
+        tail = rows(n_full * size, n)
         parts.append(_extremes(tail[None], n_full * size, tail.shape[0]))
     parts.append(np.full((1, k), n - 1, np.int64))
     return np.concatenate(parts)
@@ -162,3 +171,28 @@ def tolerance_band(
     upper = maximum_filter1d(v, size=size, mode="nearest") + speed_tol_kmh
     lower = minimum_filter1d(v, size=size, mode="nearest") - speed_tol_kmh
     return lower, upper
+
+
+def coarsen_envelope(data: np.ndarray, idx: np.ndarray, columns: list[int],
+                     factor: int) -> np.ndarray:
+    """The envelope of ``factor`` times fewer buckets, from a finer one (no second pass).
+
+    ``idx`` is :func:`envelope_indices` of ``data[:, columns]``; the extremes of a coarse bucket
+    are among the extremes of the fine buckets it holds, so the coarse envelope taken from them
+    is exactly the one a direct pass would give with buckets ``factor`` times as long.
+    """
+    if factor <= 1 or idx.shape[0] <= 2 + 2 * factor:
+        return idx
+    inner = idx[1:-1]  # per fine bucket its (min, max) pair, in time order
+    m = inner.shape[0] // (2 * factor) * (2 * factor)
+    out = [idx[:1]]
+    for part in (inner[:m].reshape(-1, 2 * factor, idx.shape[1]), inner[m:][None]):
+        if part.shape[1] == 0:
+            continue
+        vals = np.stack([data[part[:, :, k], c] for k, c in enumerate(columns)], axis=-1)
+        lo = np.take_along_axis(part, vals.argmin(axis=1)[:, None, :], axis=1)[:, 0]
+        hi = np.take_along_axis(part, vals.argmax(axis=1)[:, None, :], axis=1)[:, 0]
+        pair = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
+        out.append(pair.reshape(-1, idx.shape[1]))
+    out.append(idx[-1:])
+    return np.concatenate(out)

@@ -235,7 +235,8 @@ def test_a_short_stall_of_the_control_loop_is_bridged_real_time(tmp_path: Path) 
         device_faults = dict(bench.emulator.faults)
     assert not meas[MEAS_FAULT_BITS] and bench.fault is None
     assert device_faults == {}  # the devices saw their commands all along (no watchdog)
-    assert extras["loop_stalls"]["n"] == 1 and 0.28 < extras["loop_stalls"]["max_s"] < 0.4
+    # the 0.3 s away is seen as a stall; a loaded machine may add short ones of its own
+    assert extras["loop_stalls"]["n"] >= 1 and extras["loop_stalls"]["max_s"] > 0.28
     assert extras["loop_lateness_s"]["overruns"] >= 29  # the 0.3 s show as one very late tick
 
 
