@@ -7,6 +7,7 @@ Subcommands, each a thin adapter onto the stage that does the work::
     edtest plan validate testplans/ccbc_bus.yaml
     edtest plan schema
     edtest cycles            (the built-in cycle library with its statistics)
+    edtest conformance --bench can0   (the devices against docs/can.md)
 
 Exit codes: 0 success, 1 a check failed or the run was aborted, 2 bad command line (argparse),
 4 bad input (plan, vehicle file, cycle, bench spec), with one line naming file, line and field.
@@ -57,6 +58,18 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK if outcome.passed else EXIT_FAILED
 
 
+def _conformance(args: argparse.Namespace) -> int:
+    from edtest.conformance import conformance_of_spec
+
+    report = conformance_of_spec(args.bench, args.bench_profile, speed_rpm=args.speed_rpm,
+                                 torque_nm=args.torque_nm)
+    print(report.text())
+    if args.out:
+        report.write_json(Path(args.out))
+        print(f"  report: {args.out}")
+    return EXIT_OK if report.passed else EXIT_FAILED
+
+
 def _plan(args: argparse.Namespace) -> int:
     from edtest.plan.cli import schema_command, validate_command
 
@@ -102,6 +115,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--report-dir", default="reports", help="where the run folder goes")
     p.add_argument("--no-pdf", action="store_true", help="HTML only (faster)")
     p.set_defaults(func=_run)
+
+    p = sub.add_parser("conformance", help="test a bench's devices against docs/can.md (real time)")
+    p.add_argument("--bench", required=True, help="virtual (the shipped emulator) | can0 | <interface>:<channel>")
+    p.add_argument("--bench-profile", default=None, help="bench profile YAML (default: the shipped DBC's)")
+    p.add_argument("--speed-rpm", type=float, default=300.0, help="dynamometer speed of the sequence (300)")
+    p.add_argument("--torque-nm", type=float, default=50.0, help="EDS torque of the sequence (50)")
+    p.add_argument("--out", default=None, help="also write the report as JSON to this file")
+    p.set_defaults(func=_conformance)
 
     p = sub.add_parser("plan", help="validate a plan or print its JSON Schema")
     plan_sub = p.add_subparsers(dest="plan_command", required=True)

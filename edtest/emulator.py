@@ -6,9 +6,15 @@ same :func:`edtest.plant.plant.plant_step` (with the plan's bench delays and the
 jitter draws), fed with the commands it received as CAN frames, and answers with the feedback
 frames of the bench profile (alive counter + checksum, cantools-encoded).
 
-Device side, like real devices, it checks every command frame: a bad checksum or an alive counter
-that stopped or jumped latches that device's fault flag; commands missing for longer than the
-feedback timeout (real time only) put the devices into their safe state with the fault flag set.
+It implements the device side of the contract in ``docs/can.md`` (clauses F1-F5 and D1-D9; the
+conformance test ``edtest conformance`` checks it): feedback at each message's cycle time from
+power-up, in every mode; every command frame checked (identifier type, length, checksum, alive
+counter): a bad one latches that device's fault flag; commands missing for longer than the
+feedback timeout (real time only) put the devices into their safe state with the fault flag set
+(the dynamometer ramps to standstill from its measured speed, the motor controller goes to
+Standby, the battery simulator's output off); a latched fault clears after the device's idle mode
+has been commanded in valid frames for ``FAULT_RESET_S``. The battery simulator reports 0 V and
+0 A while its output is off.
 
 Modes
     lock-step (:meth:`BenchEmulator.step_lockstep`, used by ``--bench virtual`` in CI): one plant
@@ -62,6 +68,7 @@ from edtest.bench.base import (
     STATUS_TORQUE_LIMITED,
 )
 from edtest.bench.codec import MessageCodec
+from edtest.bench.pacing import Pacer
 from edtest.bench.profile import BenchProfile, load_profile
 from edtest.errors import EdtestError
 from edtest.params import TestSetup
@@ -77,6 +84,10 @@ _DEVICE_OF: dict[str, Device] = {
     "bat_voltage_cmd_v": "bat", "bat_resistance_cmd_ohm": "bat", "bat_max_discharge_cmd_a": "bat",
     "bat_max_charge_cmd_a": "bat", "bat_mode": "bat",
 }
+
+
+FAULT_RESET_S = 1.0  # docs/can.md D6: idle commanded this long in valid frames clears a fault
+_MODE_OF: dict[Device, str] = {"dyno": "dyno_mode", "eds": "eds_mode", "bat": "bat_mode"}
 
 
 def _device_of(codec: MessageCodec) -> Device:
@@ -135,10 +146,11 @@ class BenchEmulator:
         # devices start idle; a device whose DBC has no mode signal runs whenever commanded
         self.values: dict[str, Any] = {m: "idle" for m in ("dyno_mode", "eds_mode", "bat_mode")
                                        if self.profile.has(m)}
-        self._cmd_by_id = {c.frame_id: c for c in self.profile.commands}
+        self._cmd_by_id = {(c.frame_id, c.is_extended_id): c for c in self.profile.commands}
         self._full_set = frozenset(self._cmd_by_id)
-        self._rx_counter: dict[int, int | None] = {c.frame_id: None for c in self.profile.commands}
+        self._rx_counter: dict[tuple[int, bool], int | None] = {k: None for k in self._cmd_by_id}
         self._rx_time: dict[Device, float] = {}
+        self._idle_since: dict[Device, float | None] = {}
         self._pending: set[int] = set()
         self._fb_counter = {c.name: 0 for c in self.profile.feedback}
         self._fb_period = {c.name: max(1, round(c.cycle_time_s / self.dt_s)) for c in self.profile.feedback}
@@ -170,26 +182,21 @@ class BenchEmulator:
             if self._pending >= self._full_set:
                 self._pending.clear()
                 self._tick_plant()
-                self._send_feedback(all_messages=True)
+                self._send_feedback()
 
     # --- real time --------------------------------------------------------------------------
     def run(self, stop: threading.Event | None = None) -> None:
         """Tick in real time until ``stop`` is set (or Ctrl-C on the command line)."""
         stop = stop or self._stop
-        t0 = time.perf_counter()
-        k = 0
+        pacer = Pacer(self.dt_s, spin_s=0.0)  # its own grid; no spinning (it would hold the interpreter)
+        pacer.start()
         while not stop.is_set():
-            k += 1
-            remaining = t0 + k * self.dt_s - time.perf_counter()
-            if remaining > 0:
-                time.sleep(remaining)
-            elif remaining < -self.dt_s:  # late by a whole tick: re-anchor, do not burst
-                t0 += math.floor(-remaining / self.dt_s) * self.dt_s
+            pacer.wait(record=False)
             while (msg := self.bus.recv(timeout=0.0)) is not None:
                 self._on_command(msg, self.time_s)
             self._watchdog()
             self._tick_plant()
-            self._send_feedback(all_messages=False)
+            self._send_feedback()
 
     def start(self) -> None:
         """Run :meth:`run` in a daemon thread."""
@@ -208,37 +215,65 @@ class BenchEmulator:
 
     # --- the devices ------------------------------------------------------------------------
     def _on_command(self, msg: can.Message, now_s: float) -> None:
-        codec = self._cmd_by_id.get(msg.arbitration_id)
-        if codec is None or msg.is_error_frame:
+        key = (msg.arbitration_id, bool(msg.is_extended_id))  # a 29-bit 0x100 is not DynoCmd
+        codec = self._cmd_by_id.get(key)
+        if codec is None or msg.is_error_frame or msg.is_remote_frame:
             return
         self.frames_rx += 1
         device = _device_of(codec)
         data = bytes(msg.data)
         if len(data) != codec.message.length:
             self._fault(device, f"{codec.name}: {len(data)} bytes")
+            self._idle_since[device] = None
             return
         decoded = codec.decode(data)
         if decoded.checksum_ok is False:
             self._fault(device, f"{codec.name}: bad checksum")
+            self._idle_since[device] = None
             return
-        last = self._rx_counter[codec.frame_id]
+        last = self._rx_counter[key]
         if decoded.counter is not None:
+            self._rx_counter[key] = decoded.counter
             if last is not None and decoded.counter != (last + 1) % codec.alive_modulo:
                 self._fault(device, f"{codec.name}: alive counter {last} -> {decoded.counter}")
-            self._rx_counter[codec.frame_id] = decoded.counter
+                self._idle_since[device] = None
+                self._pending.add(key)  # the set is complete (lock-step ticks); its values are not used
+                return
         self._rx_time[device] = now_s
         self.values.update(decoded.values)
-        self._pending.add(codec.frame_id)
+        mode = decoded.values.get(_MODE_OF[device])
+        if mode is not None:
+            if mode != "idle":
+                self._idle_since[device] = None
+            elif self._idle_since.get(device) is None:
+                self._idle_since[device] = now_s
+        self._pending.add(key)
 
     def _fault(self, device: Device, why: str) -> None:
         self.faults.setdefault(device, why)
 
+    def _reset_faults(self) -> None:
+        """D6: a latched fault clears once the device's idle mode has been commanded in valid
+        frames for FAULT_RESET_S (the cause gone: an injected fault stays)."""
+        for device in list(self.faults):
+            since = self._idle_since.get(device)
+            if since is not None and self.time_s - since >= FAULT_RESET_S:
+                del self.faults[device]
+
     def _watchdog(self) -> None:
+        """D8: commands lost -> that device's safe state, its fault flag latched; the next
+        command frame's counter is taken as it comes (a new start)."""
         for device in ("dyno", "eds", "bat"):
             seen = self._rx_time.get(device)
             if seen is not None and self.time_s - seen > self.timeout_s:
-                self._fault(device, "command timeout")
-                self.values.update({f"{device}_mode": "idle"})
+                if self.values.get(_MODE_OF[device], "idle") != "idle":  # D9: silence when idle is no fault
+                    self._fault(device, "command timeout")
+                    self.values[_MODE_OF[device]] = "ramp_down" if device == "dyno" else "idle"
+                self._idle_since[device] = None
+                del self._rx_time[device]
+                for key, codec in self._cmd_by_id.items():
+                    if _device_of(codec) == device:
+                        self._rx_counter[key] = None
 
     def _plant_command(self) -> np.ndarray:
         v = self.values
@@ -254,7 +289,8 @@ class BenchEmulator:
         if "dyno" in self.faults:
             dyno_mode = "ramp_down" if dyno_mode != "idle" else "idle"
         if dyno_mode == "ramp_down":  # the converter ramps to standstill at the commanded rate
-            rate = float(v.get("dyno_ramp_rate_rpm_per_s", self.profile.safe_stop.dyno_ramp_rate_rpm_per_s))
+            # D1: RampRate 0 (or none in the DBC) is the converter's own safe rate
+            rate = float(v.get("dyno_ramp_rate_rpm_per_s", 0.0)) or self.profile.safe_stop.dyno_ramp_rate_rpm_per_s
             if self._ramp_rpm is None:
                 self._ramp_rpm = float(self.meas[MEAS_SPEED_RPM])
             step = rate * self.dt_s
@@ -274,6 +310,7 @@ class BenchEmulator:
         u_meas = self._jitter.at(PATH_MEASUREMENT, self.tick)
         plant_step(self.model, self.state, self._plant_command(), u_cmd, u_meas, self.dt_s, self.meas)
         self.tick += 1
+        self._reset_faults()
         for inj in self.injections:
             if inj.kind == "device_fault" and self.time_s >= inj.at_s:
                 self._fault(inj.target, "injected")  # type: ignore[arg-type]
@@ -282,11 +319,13 @@ class BenchEmulator:
         m = self.meas
         status, faults = int(m[MEAS_STATUS_BITS]), int(m[MEAS_FAULT_BITS])
         v = self.values
+        bat_on = v.get("bat_mode", "run") == "run" and "bat" not in self.faults
+        volts, amps = (m[MEAS_DC_VOLTAGE_V], m[MEAS_DC_CURRENT_A]) if bat_on else (0.0, 0.0)  # D3
         return {
             "speed_rpm": m[MEAS_SPEED_RPM], "torque_nm": m[MEAS_TORQUE_NM],
             "eds_speed_rpm": m[MEAS_SPEED_RPM], "eds_torque_nm": m[MEAS_TORQUE_NM],
-            "dc_voltage_v": m[MEAS_DC_VOLTAGE_V], "dc_current_a": m[MEAS_DC_CURRENT_A],
-            "eds_dc_voltage_v": m[MEAS_DC_VOLTAGE_V], "eds_dc_current_a": m[MEAS_DC_CURRENT_A],
+            "dc_voltage_v": volts, "dc_current_a": amps,
+            "eds_dc_voltage_v": volts, "eds_dc_current_a": amps,
             "winding_temp_c": m[MEAS_WINDING_TEMP_C], "inverter_temp_c": m[MEAS_INVERTER_TEMP_C],
             "dyno_fault": float("dyno" in self.faults or bool(faults & FAULT_DYNO)),
             "eds_fault": float("eds" in self.faults or bool(faults & FAULT_EDS)),
@@ -296,14 +335,16 @@ class BenchEmulator:
             "current_limited": float(bool(status & STATUS_CURRENT_LIMITED)),
             "power_limited": float(bool(status & STATUS_POWER_LIMITED)),
             "dyno_mode_fb": "ramp_down" if self._ramp_rpm is not None else v.get("dyno_mode", "idle"),
-            "eds_mode_fb": v.get("eds_mode", "idle"), "bat_mode_fb": v.get("bat_mode", "idle"),
+            "eds_mode_fb": v.get("eds_mode", "idle"),
+            "bat_mode_fb": "run" if bat_on else "idle",
         }
 
-    def _send_feedback(self, *, all_messages: bool) -> None:
+    def _send_feedback(self) -> None:
+        """The feedback messages due this tick (each on its own cycle time, F2)."""
         values = self._feedback_values()
         now = self.time_s
         for codec in self.profile.feedback:
-            if not all_messages and self.tick % self._fb_period[codec.name]:
+            if (self.tick - 1) % self._fb_period[codec.name]:  # the first tick sends all
                 continue
             kinds = {i.kind for i in self.injections if now >= i.at_s and i.target in ("", codec.name)}
             if "stop_feedback" in kinds:

@@ -225,6 +225,9 @@ class Limits:
     max_winding_temp_c: float = 160.0
     max_inverter_temp_c: float = 105.0
     feedback_timeout_s: float = 0.1
+    # CAN benches: each feedback message's mean period over 1 s within this much of its
+    # cycle time, % (docs/can.md E5)
+    feedback_period_tolerance_pct: float = 20.0
 
 
 @dataclass(frozen=True)

@@ -148,6 +148,10 @@ class Bench(ABC):
         """Backend-specific results the run keeps in ``RunRecord.extras`` (default: none)."""
         return {}
 
+    def begin_phase(self, name: str) -> None:
+        """A run phase (``"torque_step"``, ``"cycles"``) starts with the next step; a bench that
+        writes times into its messages writes them on that phase's clock (default: nothing)."""
+
     def safe_stop(self, reason: str) -> None:
         """Bring the bench to its safe state: zero torque, dyno ramp-down, battery sim safe."""
 

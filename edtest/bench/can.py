@@ -44,7 +44,9 @@ from edtest.bench.base import (
     CMD_ENABLE,
     CMD_SPEED_RPM,
     CMD_TORQUE_NM,
+    FAULT_BATTERY_SIM,
     FAULT_COMM_TIMEOUT,
+    MEAS_DC_VOLTAGE_V,
     Bench,
     BenchIdentity,
     new_command,
@@ -56,7 +58,6 @@ from edtest.errors import BenchError
 from edtest.params import TestSetup
 
 LAST_FRAMES = 40  # frames kept for the record when a run stops
-STARTUP_WAIT_S = 1.0  # real time: the first exchange waits this long for every feedback message
 
 
 class CanBench(Bench):
@@ -114,7 +115,13 @@ class CanBench(Bench):
             if realtime and codec.cycle_time_s * 2 > timeout:
                 raise BenchError(f"feedback timeout {timeout:g} s is less than twice the cycle time of "
                                  f"{codec.name} ({codec.cycle_time_s:g} s): raise it in the plan or profile")
-        self.supervisor = Supervisor(profile.feedback, timeout)
+        self.supervisor = Supervisor(
+            profile.feedback, timeout, period_tolerance=setup.limits.feedback_period_tolerance_pct / 100.0,
+            mode_echo_timeout_s=profile.mode_echo_timeout_s, error_window=profile.error_window,
+            clock=self.run_time_s)
+        self._phase_tick = 0  # the step at which the current run phase started (its t = 0)
+        self._modes: dict[str, str] = {}  # the mode commands last sent (logical -> state)
+        self._bsim_ready_s: float | None = None
         self._counter = {c.name: 0 for c in profile.commands}
         # when each command message went out last (perf_counter s, step), and its period in steps
         self._sent_s = {c.name: -math.inf for c in profile.commands}
@@ -149,7 +156,8 @@ class CanBench(Bench):
     def exchange(self, cmd: np.ndarray) -> np.ndarray:
         """Send the commands of one step, let the step pass, return the newest measurements."""
         with self._lock:
-            if self._tick == 0:
+            first = self._tick == 0
+            if first:
                 self._start()
             self._hold_since = None
             if self.supervisor.fault is not None or self._stopped is not None:
@@ -158,9 +166,23 @@ class CanBench(Bench):
                 self._last_cmd = np.array(cmd, dtype=np.float64)
                 self._send(self._command_values(cmd), all_messages=not self.realtime)
             self._end_step()
+            if first:
+                self._await_bsim()
+            if self.supervisor.fault is None and self._stopped is None:
+                self.supervisor.check_modes(self._modes, self.now_s())
             meas = self.supervisor.check_timeouts(self.now_s()).copy()
             self._exchange_end = time.perf_counter()
             return meas
+
+    def begin_phase(self, name: str) -> None:
+        """A run phase (torque step, cycles) starts with the next step: from here on every
+        "at t = ..." the bench writes is on that phase's clock, the record's (steps * dt)."""
+        with self._lock:
+            self._phase_tick = self._tick
+
+    def run_time_s(self) -> float:
+        """The current run phase's clock, s: steps since :meth:`begin_phase` times dt."""
+        return (self._tick - self._phase_tick) * self.dt_s
 
     def safe_stop(self, reason: str) -> None:
         """Send the safe state until the dynamometer has ramped to standstill (and at least
@@ -223,6 +245,14 @@ class CanBench(Bench):
         if stats is not None:
             out["loop_lateness_s"] = stats
             out["loop_stalls"] = {"n": len(self._stalls), "max_s": max(self._stalls, default=0.0)}
+        out["feedback_period_s"] = self.supervisor.periods()
+        out["feedback_period_tolerance_pct"] = self.setup.limits.feedback_period_tolerance_pct
+        if self._bsim_ready_s is not None:
+            out["bsim_ready_after_s"] = self._bsim_ready_s
+        ew = self.profile.error_window
+        if ew is not None:  # reported whenever it is used (docs/can.md E7)
+            out["can_error_window"] = {"frames": ew.frames, "max_errors": ew.max_errors,
+                                       "errors": self.supervisor.error_counts()}
         if self.fault is not None:
             out["bench_fault"] = {"code": self.fault.code.name, "message": self.fault.message,
                                   "time_s": self.fault.time_s}
@@ -230,10 +260,10 @@ class CanBench(Bench):
 
     def last_frames(self) -> list[dict[str, Any]]:
         """The last frames sent and received, oldest first, decoded with the DBC."""
-        codecs = {c.frame_id: c for c in self.profile.commands + self.profile.feedback}
+        codecs = {(c.frame_id, c.is_extended_id): c for c in self.profile.commands + self.profile.feedback}
         out = []
         for t_s, direction, msg in self._frames:
-            codec = codecs.get(msg.arbitration_id)
+            codec = codecs.get((msg.arbitration_id, bool(msg.is_extended_id)))
             out.append({
                 "t_s": round(t_s, 6), "dir": direction, "id": f"0x{msg.arbitration_id:X}",
                 "name": codec.name if codec else "?", "data": bytes(msg.data).hex(" "),
@@ -257,23 +287,52 @@ class CanBench(Bench):
         waits until every feedback message has been heard once, so that the first measurement is
         a measurement; then the clock starts and counters and ages are judged from here on."""
         self._drain()
-        missing = {fid for fid, s in self.supervisor.streams.items() if not s.frames}
-        deadline = time.perf_counter() + STARTUP_WAIT_S
+        wait_s = self.profile.startup.wait_s
+        missing = {key for key, s in self.supervisor.streams.items() if not s.frames}
+        deadline = time.perf_counter() + wait_s
         while self.realtime and missing and (left := deadline - time.perf_counter()) > 0:
             msg = self.bus.recv(timeout=left)
             if msg is not None:
                 self._on_rx(msg)
-                missing.discard(msg.arbitration_id)
+                missing.discard((msg.arbitration_id, bool(msg.is_extended_id)))
         self.pacer.start()
         self._clock0 = self.pacer.t0
         self.supervisor.restart(0.0)
         if self.realtime and missing:
-            names = ", ".join(self.supervisor.streams[fid].codec.name for fid in sorted(missing))
-            self.supervisor.latch(FAULT_COMM_TIMEOUT, f"no {names} within {STARTUP_WAIT_S:g} s of the "
-                                  "start: is the bench powered and on this bus?", 0.0)
+            names = ", ".join(self.supervisor.streams[key].codec.name for key in sorted(missing))
+            self.supervisor.latch(FAULT_COMM_TIMEOUT, f"no {names} within {wait_s:g} s of the "
+                                  "start (startup.wait_s): is the bench powered and on this bus?", 0.0)
         if self.realtime:
             self._keeper = threading.Thread(target=self._keep, name="edtest-can-keeper", daemon=True)
             self._keeper.start()
+
+    def _await_bsim(self) -> None:
+        """The first step's commands (battery simulator on, drives idle) go on until the battery
+        simulator reports its output on (docs/can.md G2, E3): its mode echo BatteryEmulation, or, in
+        a profile without that echo, a voltage at the plan's minimum; ``startup.bsim_ready_s``
+        at most, then a battery-simulator fault. Only then is there a first measurement, so the
+        under-voltage limit is armed only after the output is on."""
+        limit_s = self.profile.startup.bsim_ready_s
+        echo = self.profile.has("bat_mode_fb")
+        t0 = self.now_s()
+
+        def ready() -> bool:
+            if echo:
+                return self.supervisor.values.get("bat_mode_fb") == "run"
+            return float(self.supervisor.meas[MEAS_DC_VOLTAGE_V]) >= self.setup.limits.min_voltage_v
+
+        while self.supervisor.fault is None and not ready():
+            if self.now_s() - t0 > limit_s:
+                shown = self.supervisor.values.get("bat_mode_fb", "-")
+                self.supervisor.latch(
+                    FAULT_BATTERY_SIM, f"battery simulator did not report its output on within "
+                    f"{limit_s:g} s of BatteryEmulation (startup.bsim_ready_s): mode echo {shown}, "
+                    f"{self.supervisor.meas[MEAS_DC_VOLTAGE_V]:.1f} V", self.now_s())
+                return
+            self._send(self._command_values(self._last_cmd), all_messages=not self.realtime)
+            self._end_step()
+            self.supervisor.check_timeouts(self.now_s())  # a silent bus is a timeout, named as such
+        self._bsim_ready_s = self.now_s() - t0
 
     def _keep(self) -> None:
         """The keeper thread: hold the bench while the control loop is away (see the module text)."""
@@ -312,6 +371,8 @@ class CanBench(Bench):
         return math.copysign(max(abs(speed) - ramp * since_s, 0.0), speed)
 
     def _command_values(self, cmd: np.ndarray) -> dict[str, Any]:
+        """The command frames' values: drives in run with enable 1, idle with 0; the battery
+        simulator on in both (its output stays on between phases; docs/can.md G2, G3)."""
         run = cmd[CMD_ENABLE] > 0.5
         return {
             "speed_cmd_rpm": float(cmd[CMD_SPEED_RPM]),
@@ -323,7 +384,7 @@ class CanBench(Bench):
             "bat_resistance_cmd_ohm": float(cmd[CMD_BAT_RESISTANCE_OHM]),
             "bat_max_discharge_cmd_a": float(cmd[CMD_BAT_MAX_DISCHARGE_A]),
             "bat_max_charge_cmd_a": float(cmd[CMD_BAT_MAX_CHARGE_A]),
-            "bat_mode": "run" if run else "idle",
+            "bat_mode": "run",
         }
 
     def _safe_values(self, since_s: float, *, final: bool = False) -> dict[str, Any]:
@@ -343,6 +404,10 @@ class CanBench(Bench):
         """Send the command messages that are due (all of them with ``all_messages``): by step
         count (every ``cycle / dt`` steps) or, in the keeper (``by_step=False``), by wall time."""
         now = time.perf_counter()
+        modes = {k: values[k] for k in ("dyno_mode", "eds_mode", "bat_mode") if self.profile.has(k)}
+        if modes != self._modes:
+            self._modes = modes
+            self.supervisor.forget_modes()  # each mode change gets its own echo time
         for codec in self.profile.commands:
             name = codec.name
             if by_step:
@@ -375,14 +440,15 @@ class CanBench(Bench):
             self._drain()
             return
         self._tick += 1
-        expected = set(self.supervisor.streams)
+        expected = {key for key, st in self.supervisor.streams.items()  # the messages due this step
+                    if (self._tick - 1) % max(1, round(st.codec.cycle_time_s / self.dt_s)) == 0}
         deadline = time.perf_counter() + self.lockstep_wait_s
         while expected:
             msg = self.bus.recv(timeout=max(0.0, deadline - time.perf_counter()))
             if msg is None:
                 break
             self._on_rx(msg)
-            expected.discard(msg.arbitration_id)
+            expected.discard((msg.arbitration_id, bool(msg.is_extended_id)))
         self._drain()
 
     def _drain(self) -> None:
@@ -396,7 +462,9 @@ class CanBench(Bench):
         self._n_rx += 1
         self._log(msg, "rx")
         if not msg.is_error_frame and not msg.is_remote_frame:
-            self.supervisor.on_frame(msg.arbitration_id, bytes(msg.data), self.now_s())
+            self.supervisor.on_frame(msg.arbitration_id, bytes(msg.data), self.now_s(),
+                                     extended=bool(msg.is_extended_id),
+                                     stamp_s=msg.timestamp if self.realtime and msg.timestamp else None)
 
     def _log(self, msg: can.Message, direction: str) -> None:
         self._frames.append((self.now_s(), direction, msg))

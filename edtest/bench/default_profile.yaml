@@ -14,6 +14,12 @@ safe_stop:
   max_duration_s: 10.0             # and at most this long
   max_hold_s: 1.0                  # real time: while the control loop stalls, the last commands
                                    # are held this long at most, then the safe state
+startup:                           # docs/can.md G2, E3
+  wait_s: 1.0                      # every feedback message heard once, devices idle
+  bsim_ready_s: 2.0                # battery simulator echoes BatteryEmulation (pre-charge done)
+mode_echo_timeout_s: 0.2           # a mode echo that differs from the command longer than this is a fault
+# error_window: {frames: 100, max_errors: 1}   # off by default: isolated checksum/counter
+#                                              # errors tolerated (AUTOSAR E2E-like), reported
 
 commands:
   DynoCmd:

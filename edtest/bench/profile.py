@@ -146,6 +146,16 @@ class SafeStopSpec(_Model):
     max_hold_s: float = Field(default=1.0, gt=0)
 
 
+class StartupSpec(_Model):
+    wait_s: float = Field(default=1.0, gt=0)
+    bsim_ready_s: float = Field(default=2.0, gt=0)
+
+
+class ErrorWindowSpec(_Model):
+    frames: int = Field(ge=2)
+    max_errors: int = Field(ge=1)
+
+
 class ProfileSpec(_Model):
     name: str
     dbc: str
@@ -153,6 +163,9 @@ class ProfileSpec(_Model):
     log_format: Literal["blf", "asc"] = "blf"
     bitrate: int | None = 500_000
     safe_stop: SafeStopSpec = Field(default_factory=SafeStopSpec)
+    startup: StartupSpec = Field(default_factory=StartupSpec)
+    mode_echo_timeout_s: float = Field(default=0.2, gt=0)
+    error_window: ErrorWindowSpec | None = None
     commands: dict[str, MessageSpec]
     feedback: dict[str, MessageSpec]
 
@@ -169,6 +182,23 @@ class SafeStop:
 
 
 @dataclass(frozen=True)
+class Startup:
+    """How long CanBench waits at the start (docs/can.md G2, E3)."""
+
+    wait_s: float  # every feedback message heard once, with the devices idle
+    bsim_ready_s: float  # the battery simulator echoes BatteryEmulation (its output is on)
+
+
+@dataclass(frozen=True)
+class ErrorWindow:
+    """Isolated checksum/counter errors tolerated (docs/can.md E7): at most ``max_errors`` in
+    the last ``frames`` frames of one message; off (None) by default."""
+
+    frames: int
+    max_errors: int
+
+
+@dataclass(frozen=True)
 class BenchProfile:
     """A profile checked against its DBC: the codecs of every command and feedback message."""
 
@@ -182,6 +212,9 @@ class BenchProfile:
     log_format: Literal["blf", "asc"]
     bitrate: int | None
     safe_stop: SafeStop
+    startup: Startup = Startup(1.0, 2.0)
+    mode_echo_timeout_s: float = 0.2
+    error_window: ErrorWindow | None = None
 
     def message_for(self, logical: str) -> MessageCodec:
         """The codec of the message carrying ``logical``."""
@@ -232,8 +265,8 @@ def _allowed_keys(at: tuple) -> str:
     walk = [p for p in at[:-1]]
     if walk and walk[0] in ("commands", "feedback"):
         model = MessageSpec if len(walk) == 2 else SignalSpec if len(walk) >= 4 else MessageSpec
-    elif walk and walk[0] == "safe_stop":
-        model = SafeStopSpec
+    elif walk and walk[0] in ("safe_stop", "startup", "error_window"):
+        model = {"safe_stop": SafeStopSpec, "startup": StartupSpec, "error_window": ErrorWindowSpec}[walk[0]]
     return ", ".join(model.model_fields)
 
 
@@ -288,6 +321,10 @@ class _Binder:
             feedback_timeout_s=timeout, log_format=spec.log_format, bitrate=spec.bitrate,
             safe_stop=SafeStop(ss.dyno_ramp_rate_rpm_per_s, ss.min_duration_s, ss.max_duration_s,
                                ss.max_hold_s),
+            startup=Startup(spec.startup.wait_s, spec.startup.bsim_ready_s),
+            mode_echo_timeout_s=spec.mode_echo_timeout_s,
+            error_window=None if spec.error_window is None else ErrorWindow(
+                spec.error_window.frames, spec.error_window.max_errors),
         )
 
     def message(self, msg: Any, ms: MessageSpec, direction: str, at: tuple,

@@ -247,6 +247,9 @@ class LimitsModel(Section):
     max_winding_temp_c: float
     max_inverter_temp_c: float
     feedback_timeout_s: Positive
+    feedback_period_tolerance_pct: Positive = Field(
+        20.0, description="CAN bench: each feedback message's mean period over 1 s within this "
+                          "much of its cycle time, % (docs/can.md E5)")
 
 
 class TorqueStepModel(Section):

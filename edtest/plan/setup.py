@@ -147,7 +147,8 @@ def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup
                       max_current_a=lim.max_current_a, min_voltage_v=lim.min_voltage_v,
                       max_winding_temp_c=lim.max_winding_temp_c,
                       max_inverter_temp_c=lim.max_inverter_temp_c,
-                      feedback_timeout_s=lim.feedback_timeout_s),
+                      feedback_timeout_s=lim.feedback_timeout_s,
+                      feedback_period_tolerance_pct=lim.feedback_period_tolerance_pct),
         termination=Termination(soc_threshold=t.soc_threshold_pct / PCT_PER_UNIT,
                                 max_cycles=t.max_cycles, max_time_s=t.max_time_s),
         torque_step=None if step is None else TorqueStep(

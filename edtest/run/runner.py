@@ -96,16 +96,20 @@ def torque_step_block(setup: TestSetup) -> tuple[np.ndarray, int, int]:
     return block, ramp, ramp + settle + hold
 
 
-def run_torque_step(setup: TestSetup, bench: Bench) -> tuple[dict[str, np.ndarray], StopReason | None]:
-    """The torque-step test (controller ``none``, its own SOC bookkeeping); its arrays and a stop.
+def run_torque_step(setup: TestSetup, bench: Bench
+                    ) -> tuple[dict[str, np.ndarray], StopReason | None, np.ndarray, np.ndarray]:
+    """The torque-step test (controller ``none``, its own SOC bookkeeping).
 
     Returns the extras dict ``{"time_s", "cmd_torque_nm", "meas_torque_nm", "step_time_s"}``
-    (time from the start of the kept window) and, if a limit stopped it, the stop reason.
+    (time from the start of the kept window), the stop reason if a limit or fault stopped it,
+    the rows it recorded (``N_CHANNELS`` columns; the record's rows when it stopped) and the
+    newest measurement (the cycles start from it, without a new prepared step between).
     """
     step_setup = replace(setup, termination=Termination(soc_threshold=-math.inf),
                          control=replace(setup.control, mode="none"))
     control = make_control(step_setup)
     _first_measurement(bench, control)
+    bench.begin_phase("torque_step")
     block, first, last = torque_step_block(setup)
     pad = np.concatenate([block, np.repeat(block[-1:], 4, axis=0)])
     out = np.zeros((block.shape[0], N_CHANNELS), dtype=np.float64)
@@ -117,12 +121,13 @@ def run_torque_step(setup: TestSetup, bench: Bench) -> tuple[dict[str, np.ndarra
         "meas_torque_nm": window[:, COL_MEAS_TORQUE_NM].copy(),
         "step_time_s": float(STEP_SETTLE_S),
     }
+    rows = out[:steps]
     if code != 0:
         t = (steps - 1) * setup.control.dt_s
         return extras, StopReason(StopCode(code), f"torque step: {StopCode(code).name} at "
                                   f"t = {t:.2f} s (torque {control.meas[MEAS_TORQUE_NM]:.1f} N*m)",
-                                  t, 0)
-    return extras, None
+                                  t, 0), rows, control.meas.copy()
+    return extras, None, rows, control.meas.copy()
 
 
 def _with_bench_fault(stop: StopReason, extras: dict[str, Any]) -> StopReason:
@@ -159,17 +164,24 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
     extras: dict[str, Any] = {}
     control = make_control(setup)
     stop_early: StopReason | None = None
+    step_rows = np.zeros((0, N_CHANNELS))
+    meas_after_step: np.ndarray | None = None
     if setup.torque_step is not None:
-        extras["torque_step"], stop_early = run_torque_step(setup, bench)
+        extras["torque_step"], stop_early, step_rows, meas_after_step = run_torque_step(setup, bench)
     if stop_early is None:
         recording = initial_recording(block.shape[0], setup.termination)  # before the first step
-        _first_measurement(bench, control)
+        if meas_after_step is None:
+            _first_measurement(bench, control)
+        else:  # the drives stay on from the torque step into the cycles: no Off/On between them
+            control.meas[:] = meas_after_step
+        bench.begin_phase("cycles")
         chunk = max(1, int(round(chunk_s / setup.control.dt_s)))
         result = drive_cycles(bench, control, block, _lookahead_rows(setup), setup.termination,
                               chunk_steps=chunk, progress=progress, recording=recording)
         data, stop, done, wall = result.data, result.stop, result.cycles_completed, result.wall_s
-    else:
-        data, stop, done, wall = np.zeros((0, N_CHANNELS)), stop_early, 0, 0.0
+    else:  # stopped in the torque step: its rows are the record's (meta "phase" says so)
+        data, stop, done, wall = step_rows, stop_early, 0, 0.0
+        extras["stopped_in_phase"] = "torque_step"
     if stop.aborted:
         bench.safe_stop(stop.message)
     extras.update(bench.extras())

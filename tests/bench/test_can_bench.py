@@ -153,7 +153,7 @@ def test_feedback_stopping_mid_run_real_time_stops_within_the_timeout(tmp_path: 
         lateness = bench.extras()["loop_lateness_s"]
     assert fault.code is StopCode.COMM_TIMEOUT and k > 0
     # detected on the first tick after the age passed the timeout (plus that tick's lateness)
-    age_at_detection = fault.time_s - last_rx_s
+    age_at_detection = fault.bench_s - last_rx_s  # both on the bench clock
     assert 0.1 < age_at_detection <= 0.1 + SETUP.control.dt_s + lateness["max"] + 0.002
     assert lateness["n"] == k + 1 and 0.0 <= lateness["p50"] <= lateness["p99"] <= lateness["max"]
 
@@ -180,7 +180,8 @@ def test_every_frame_goes_to_the_can_log(tmp_path: Path, profile, suffix: str, i
     prof = load_profile(profile)
     hold_steps = round(prof.safe_stop.min_duration_s / SETUP.control.dt_s)  # 10 (shipped), 5 (lab)
     assert counts["tx"] == len(prof.commands) * (20 + hold_steps)
-    assert counts["rx"] == len(prof.feedback) * (20 + hold_steps)  # lock-step: all feedback each step
+    steps = 20 + hold_steps  # lock-step: each feedback message on its own cycle (lab: 20 ms), from step 1
+    assert counts["rx"] == sum(-(-steps // round(c.cycle_time_s / SETUP.control.dt_s)) for c in prof.feedback)
     assert sum(not f.is_rx for f in frames) == counts["tx"]
 
 
@@ -262,5 +263,5 @@ def test_a_bench_that_never_answers_is_named_at_the_start_real_time() -> None:
         waited = time.perf_counter() - t0
     assert 1.0 <= waited < 1.5
     assert int(meas[MEAS_FAULT_BITS]) == FAULT_COMM_TIMEOUT
-    assert bench.fault.message == ("no DynoFb, EdsFb, EdsDcLink, EdsTemp, BsimFb within 1 s of the start: "
+    assert bench.fault.message == ("no DynoFb, EdsFb, EdsDcLink, EdsTemp, BsimFb within 1 s of the start (startup.wait_s): "
                                    "is the bench powered and on this bus?")

@@ -1,0 +1,68 @@
+"""The conformance test (docs/can.md F1-F5, D1-D9) in real time on python-can's virtual interface:
+the shipped emulator through the pytest items (what CI runs), the second device set written from
+the specification, and a device that breaks clauses, named with them.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+from edtest.cli import main
+from edtest.conformance import conformance_of_spec
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+from spec_devices import SpecDevices  # noqa: E402  (the second device set lives with the bench tests)
+
+
+def _only_jitter_not_judged(report) -> None:
+    """Clauses the host could not judge: only the jitter, and only with the host's lateness named."""
+    for r in report.not_judged():
+        assert r.clause == "F2" and r.title == "jitter" and "host overloaded" in r.measured
+
+
+def test_the_shipped_emulator_conforms_through_the_pytest_items(pytester: pytest.Pytester) -> None:
+    result = pytester.runpytest("--conformance", "--bench", "virtual", "-p", "no:cacheprovider", "-rs")
+    outcomes = result.parseoutcomes()
+    assert outcomes.get("failed", 0) == 0, result.stdout.str()
+    assert outcomes.get("passed", 0) + outcomes.get("skipped", 0) == 68
+    assert outcomes.get("passed", 0) >= 63
+    skipped = [line for line in result.stdout.lines if line.startswith("SKIPPED")]
+    assert all("F2" in line and "host overloaded" in line for line in skipped)
+
+
+def test_the_second_device_set_conforms() -> None:
+    report = conformance_of_spec("virtual", devices=lambda bus, profile: SpecDevices(bus, profile))
+    assert report.passed, report.text()
+    _only_jitter_not_judged(report)
+    by = {(r.clause, r.subject, r.title): r for r in report.results}
+    ramp = by[("D1", "DYNO", "RampDown: standstill at 1000 rpm/s from the measured speed, set-point ignored")]
+    assert re.search(r"from (2[6-9]\d|30\d) rpm", ramp.measured)  # the first frame of the ramp
+    # its battery simulator pre-charges (300 ms) and its DC link decays while Off: both allowed (D3)
+    t_on = by[("D3", "BSIM", "mode echo run after the command (bsim_on)")].measured
+    assert 280 <= int(t_on.split()[0]) <= 400
+
+
+def test_a_device_that_breaks_clauses_is_named_with_them() -> None:
+    report = conformance_of_spec(
+        "virtual", devices=lambda bus, profile: SpecDevices(bus, profile, period_factor=2.0,
+                                                            echo_stuck={"eds": "idle"}))
+    assert not report.passed
+    failed = {(r.clause, r.subject, r.title) for r in report.failures()}
+    for name in ("DynoFb", "EdsFb", "EdsDcLink", "EdsTemp", "BsimFb"):
+        assert ("F2", name, "period") in failed
+    assert ("D4", "EDS", "mode echo run after the command (speed)") in failed
+    assert ("D5", "DYNO", "no fault flag in normal operation") not in failed  # the rest still conforms
+    period = next(r for r in report.results if (r.clause, r.subject, r.title) == ("F2", "DynoFb", "period"))
+    assert period.measured.startswith("mean 20.0") and period.limit == "10 ms ± 5 %"
+    assert "DOES NOT CONFORM: DynoFb F2 (period)" in report.text()
+    assert "EDS D4 (mode echo run after the command (speed))" in report.text()
+
+
+def test_the_command_line_on_a_missing_interface_is_one_line(capsys: pytest.CaptureFixture) -> None:
+    assert main(["conformance", "--bench", "can0"]) == 4
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("edtest: bench can0:")
