@@ -30,13 +30,20 @@ import collections
 import math
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import can
 import numpy as np
 
-from edtest.bench.base import (
+from edtest.bench.base import Bench, BenchIdentity
+from edtest.bench.pacing import Pacer
+from edtest.bench.profile import BenchProfile
+from edtest.bench.supervisor import Fault, Supervisor
+from edtest.errors import BenchError
+from edtest.params import TestSetup
+from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
     CMD_BAT_RESISTANCE_OHM,
@@ -47,15 +54,8 @@ from edtest.bench.base import (
     FAULT_BATTERY_SIM,
     FAULT_COMM_TIMEOUT,
     MEAS_DC_VOLTAGE_V,
-    Bench,
-    BenchIdentity,
     new_command,
 )
-from edtest.bench.pacing import Pacer
-from edtest.bench.profile import BenchProfile
-from edtest.bench.supervisor import Fault, Supervisor
-from edtest.errors import BenchError
-from edtest.params import TestSetup
 
 LAST_FRAMES = 40  # frames kept for the record when a run stops
 
@@ -471,3 +471,4 @@ class CanBench(Bench):
         if self._logger is not None:
             msg.channel = None  # one bus per log: the writer's channel 1 (names like "lab7" are not ints)
             self._logger.on_message_received(msg)
+

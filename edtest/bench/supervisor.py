@@ -28,12 +28,15 @@ from __future__ import annotations
 
 import collections
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
-from edtest.bench.base import (
+from edtest.bench.codec import MessageCodec
+from edtest.bench.profile import ErrorWindow
+from edtest.record import StopCode
+from edtest.vectors import (
     FAULT_ALIVE_COUNTER,
     FAULT_BATTERY_SIM,
     FAULT_CHECKSUM,
@@ -55,9 +58,6 @@ from edtest.bench.base import (
     STATUS_TORQUE_LIMITED,
     new_measurement,
 )
-from edtest.bench.codec import MessageCodec
-from edtest.bench.profile import ErrorWindow
-from edtest.run.record import StopCode
 
 #: Logical feedback value -> measurement vector index.
 MEAS_OF = {

@@ -22,18 +22,19 @@ import json
 import os
 import sys
 import uuid
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import can
 
 from edtest.bench.profile import BenchProfile, load_profile
-from edtest.conformance.clauses import SPEC, ClauseResult, Spec, judge, sequence
+from edtest.conformance.clauses import SPEC, ClauseResult, Spec, judge, sequence_for
 from edtest.conformance.tester import drive
 from edtest.control.system import make_control
-from edtest.bench.base import CMD_BAT_RESISTANCE_OHM, CMD_BAT_VOLTAGE_V
 from edtest.params import TestSetup
+from edtest.vectors import CMD_BAT_RESISTANCE_OHM, CMD_BAT_VOLTAGE_V
 
 
 @dataclass
@@ -60,15 +61,16 @@ class ConformanceReport:
 
     def text(self) -> str:
         """The report for people: one line per clause and subject, then the verdict."""
-        lines = [f"edtest conformance: {self.bench} ({self.profile}), {self.frames} feedback frames "
-                 f"in {self.duration_s:.1f} s; clauses of docs/can.md"]
+        head = (f"edtest conformance: {self.bench} ({self.profile}), {self.frames} feedback frames "
+                f"in {self.duration_s:.1f} s; clauses of docs/can.md")
+        lines = [head]
         lines += ["  " + r.line() for r in self.results]
         failed = self.failures()
         nj = self.not_judged()
         verdict = "CONFORMS" if not failed else "DOES NOT CONFORM: " + "; ".join(
             f"{r.subject} {r.clause} ({r.title})" for r in failed)
         if nj:
-            verdict += f" ({len(nj)} clauses not judged on this host: run again on an unloaded one)"
+            verdict += f" ({len(nj)} clauses not judged: the N/J lines say why)"
         lines.append(f"  {sum(r.verdict == 'pass' for r in self.results)} passed, {len(failed)} failed, "
                      f"{len(nj)} not judged: {verdict}")
         return "\n".join(lines)
@@ -108,7 +110,7 @@ def run_conformance(bus: can.BusABC, profile: BenchProfile | None = None, *, ben
     ocv, r = float(prepared[CMD_BAT_VOLTAGE_V]), float(prepared[CMD_BAT_RESISTANCE_OHM])
     current = min(setup.battery.max_discharge_current_a, 100.0)
     ramp = profile.safe_stop.dyno_ramp_rate_rpm_per_s
-    phases = sequence(ocv, r, current, speed_rpm=speed_rpm, torque_nm=torque_nm, ramp_rate_rpm_per_s=ramp, spec=spec)
+    phases = sequence_for(profile, ocv, r, current, speed_rpm=speed_rpm, torque_nm=torque_nm, spec=spec)
     t0 = time.perf_counter()
     trace = drive(bus, profile, phases, dt_s=min(c.cycle_time_s for c in profile.commands))
     cmd = {"ocv_v": ocv, "resistance_ohm": r, "speed_rpm": speed_rpm, "torque_nm": torque_nm, "ramp_rate": ramp}
@@ -138,7 +140,7 @@ def conformance_of_spec(spec_text: str, profile: BenchProfile | str | Path | Non
             bus.shutdown()
     channel = f"edtest-conformance-{uuid.uuid4().hex[:8]}"
     if devices is None:
-        from edtest.emulator import BenchEmulator
+        from edtest.bench.emulator import BenchEmulator
 
         def devices(bus: can.BusABC, p: BenchProfile) -> Any:
             return BenchEmulator(TestSetup(), bus, p)

@@ -9,9 +9,11 @@ are the specification's (``docs/can.md``), written once here as :data:`SPEC`.
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -52,6 +54,7 @@ SEQUENCE_TORQUE_NM = 50.0
 DEVICES = {"dyno": "DYNO", "eds": "EDS", "bat": "BSIM"}
 _FAULT = {"dyno": "dyno_fault", "eds": "eds_fault", "bat": "bat_fault"}
 _ECHO = {"dyno": "dyno_mode_fb", "eds": "eds_mode_fb", "bat": "bat_mode_fb"}
+_NO_RESET = "no mode command in this DBC: its fault is reset at the bench (D6), so not judged here"
 
 
 @dataclass
@@ -80,8 +83,14 @@ class ClauseResult:
 
 
 def sequence(ocv_v: float, resistance_ohm: float, current_a: float, *, speed_rpm: float,
-             torque_nm: float, ramp_rate_rpm_per_s: float, spec: Spec = SPEC) -> list[Phase]:
-    """The phases the tester plays, with the command values of each (logical units)."""
+             torque_nm: float, ramp_rate_rpm_per_s: float, dyno_command: str = "DynoCmd",
+             ramp_down: bool = True, spec: Spec = SPEC) -> list[Phase]:
+    """The phases the tester plays, with the command values of each (logical units).
+
+    ``dyno_command``: the message carrying the dynamometer's set-point (its first frame of the
+    bad-frame phase goes out corrupted); ``ramp_down``: the profile has a RampDown state (without
+    it the ramp phase commands SpeedControl at 0 rpm and D1's RampDown clause is not judged).
+    """
     base = {"speed_cmd_rpm": 0.0, "dyno_ramp_rate_rpm_per_s": ramp_rate_rpm_per_s, "dyno_mode": "idle",
             "torque_cmd_nm": 0.0, "eds_mode": "idle", "bat_voltage_cmd_v": ocv_v,
             "bat_resistance_cmd_ohm": resistance_ohm, "bat_max_discharge_cmd_a": current_a,
@@ -99,15 +108,25 @@ def sequence(ocv_v: float, resistance_ohm: float, current_a: float, *, speed_rpm
         Phase("torque", spec.torque_settle_s + 0.5, v(**bat, **spd, eds_mode="run", torque_cmd_nm=torque_nm)),
         Phase("standby", 0.5, v(**bat, **spd, eds_mode="idle", torque_cmd_nm=torque_nm)),
         Phase("ramp_down", abs(speed_rpm) / ramp_rate_rpm_per_s + spec.ramp_margin_s + 0.4,
-              v(**bat, dyno_mode="ramp_down", speed_cmd_rpm=speed_rpm)),
+              v(**bat, dyno_mode="ramp_down", speed_cmd_rpm=speed_rpm) if ramp_down
+              else v(**bat, dyno_mode="run", speed_cmd_rpm=0.0)),
         Phase("off", 0.5, v(**bat)),
         Phase("rearm", 1.0, v(**bat, **spd, eds_mode="run")),
         Phase("lost", 1.0, None),
         Phase("reset", spec.reset_s + spec.reset_margin_s + 0.3, v(), counter_start=5),
-        Phase("bad_frame", 0.3, v(), corrupt="DynoCmd"),
+        Phase("bad_frame", 0.3, v(), corrupt=dyno_command),
         Phase("reset_again", spec.reset_s + spec.reset_margin_s + 0.3, v()),
         Phase("end", 0.5, None),
     ]
+
+
+def sequence_for(profile: BenchProfile, ocv_v: float, resistance_ohm: float, current_a: float, *,
+                 speed_rpm: float, torque_nm: float, spec: Spec = SPEC) -> list[Phase]:
+    """:func:`sequence` for a profile: its dynamometer message, ramp rate and RampDown state."""
+    return sequence(ocv_v, resistance_ohm, current_a, speed_rpm=speed_rpm, torque_nm=torque_nm,
+                    ramp_rate_rpm_per_s=profile.safe_stop.dyno_ramp_rate_rpm_per_s,
+                    dyno_command=profile.message_for("speed_cmd_rpm").name,
+                    ramp_down="ramp_down" in profile.states("dyno_mode"), spec=spec)
 
 
 # --- helpers ---------------------------------------------------------------------------------
@@ -140,6 +159,10 @@ class _Judge:
     def add(self, clause: str, title: str, subject: str, passed: bool, measured: str, limit: str,
             judged: bool = True) -> None:
         self.results.append(ClauseResult(clause, title, subject, bool(passed), measured, limit, judged))
+
+    def resettable(self, device: str) -> bool:
+        """D6 needs the device's mode command: without one in the DBC it is reset at the bench."""
+        return self.profile.has({"dyno": "dyno_mode", "eds": "eds_mode", "bat": "bat_mode"}[device])
 
     def frames(self, phase: str, after_s: float = 0.0) -> list[Frame]:
         return self.trace.in_phase(phase, after_s=after_s)
@@ -181,9 +204,10 @@ class _Judge:
                 self.add("F5", f"checksum {codec.checksum_algorithm}", codec.name, not bad,
                          f"{len(bad)} bad of {len(mine)}{example}", "0 bad")
             if codec.alive_signal is not None:
-                counters = [f.decoded.counter for f in mine if f.decoded is not None]
-                bad_steps = sum(1 for a, b in zip(counters, counters[1:]) if b != (a + 1) % codec.alive_modulo)
-                self.add("F4", f"alive counter +1 modulo {codec.alive_modulo}", codec.name, bad_steps == 0 and counters,
+                counters = [f.decoded.counter for f in mine if f.decoded is not None and f.decoded.counter is not None]
+                bad_steps = sum(1 for a, b in itertools.pairwise(counters) if b != (a + 1) % codec.alive_modulo)
+                self.add("F4", f"alive counter +1 modulo {codec.alive_modulo}", codec.name,
+                         bad_steps == 0 and bool(counters),
                          f"{bad_steps} steps other than +1 in {len(counters)} frames", "0")
 
     # --- D: devices -----------------------------------------------------------------------
@@ -274,14 +298,16 @@ class _Judge:
             safe = {"dyno": "ramp_down" if "ramp_down" in self.profile.states("dyno_mode_fb") else "idle",
                     "eds": "idle", "bat": "idle"}[device]
             if self.profile.has(_ECHO[device]):
-                t = _first_time(_series(lost, _ECHO[device]), lambda v, s=safe: v == s, t_lost)
+                t = _first_time(_series(lost, _ECHO[device]), safe.__eq__, t_lost)
                 self.add("D8", f"commands lost: safe state ({safe})", name,
                          not math.isnan(t) and t <= sp.watchdog_s + sp.watchdog_react_s, _ms(t),
                          f"<= {(sp.watchdog_s + sp.watchdog_react_s) * 1e3:.0f} ms")
             t = _first_time(_series(self.frames("reset"), flag), lambda v: not v, self.t0("reset"))
             self.add("D6", "latched fault cleared by idle commands (counters restarted at 5)", name,
-                     not math.isnan(t) and sp.reset_s - 0.05 <= t <= sp.reset_s + sp.reset_margin_s, _ms(t),
-                     f"{(sp.reset_s - 0.05) * 1e3:.0f}-{(sp.reset_s + sp.reset_margin_s) * 1e3:.0f} ms")
+                     not math.isnan(t) and sp.reset_s - 0.05 <= t <= sp.reset_s + sp.reset_margin_s,
+                     _ms(t) if self.resettable(device) else _NO_RESET,
+                     f"{(sp.reset_s - 0.05) * 1e3:.0f}-{(sp.reset_s + sp.reset_margin_s) * 1e3:.0f} ms",
+                     self.resettable(device))
         # the dynamometer ramps to standstill from its measured speed at the last RampRate
         speeds = _series(lost, "speed_rpm")
         n0 = abs(speeds[0][1]) if speeds else math.nan
@@ -306,16 +332,19 @@ class _Judge:
                 continue
             t = _first_time(_series(bad, flag), bool, self.t0("bad_frame"))
             if device == "dyno":
-                self.add("D7", "a command frame with a bad checksum latches the fault flag", "DYNO",
+                self.add("D7", f"a {self.profile.message_for('speed_cmd_rpm').name} frame with a bad checksum "
+                         "latches the fault flag", "DYNO",
                          not math.isnan(t) and t <= sp.bad_frame_react_s, _ms(t), f"<= {sp.bad_frame_react_s * 1e3:.0f} ms")
             else:
                 self.add("D7", "another device's bad frame is not this device's fault", DEVICES[device],
-                         math.isnan(t), "fault flag set" if not math.isnan(t) else "not set", "not set")
+                         math.isnan(t), ("fault flag set" if not math.isnan(t) else "not set")
+                         if self.resettable(device) else _NO_RESET, "not set", self.resettable(device))
         for device, flag in _FAULT.items():
             if self.profile.has(flag):
                 on = [t for t, v in _series(self.frames("end"), flag) if v]
                 self.add("D9", "silence after the end of a run (all idle) is no fault", DEVICES[device],
-                         not on, "fault flag set" if on else "not set", "not set")
+                         not on, ("fault flag set" if on else "not set") if self.resettable(device) else _NO_RESET,
+                         "not set", self.resettable(device))
 
 
 def clause_names(profile: BenchProfile) -> list[str]:
@@ -323,8 +352,8 @@ def clause_names(profile: BenchProfile) -> list[str]:
     the sequence judged on an empty trace), as ``"<clause> <subject>: <title>"``."""
     cmd = {"ocv_v": 1.0, "resistance_ohm": 0.0, "speed_rpm": SEQUENCE_SPEED_RPM, "torque_nm": SEQUENCE_TORQUE_NM,
            "ramp_rate": profile.safe_stop.dyno_ramp_rate_rpm_per_s}
-    trace = Trace(phases={p.name: (0.0, 0.0) for p in sequence(1.0, 0.0, 0.0, speed_rpm=1.0, torque_nm=1.0,
-                                                              ramp_rate_rpm_per_s=1.0)})
+    trace = Trace(phases={p.name: (0.0, 0.0) for p in sequence_for(profile, 1.0, 0.0, 0.0, speed_rpm=1.0,
+                                                                  torque_nm=1.0)})
     return [r.name for r in judge(trace, profile, cmd)]
 
 

@@ -8,32 +8,32 @@ from __future__ import annotations
 import re
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
+from spec_devices import (
+    SpecDevices,  # tests/bench is on the path (rootdir-relative imports)
+)
 
-from edtest.bench.base import (
+from edtest.bench.base import BenchIdentity
+from edtest.bench.can import CanBench
+from edtest.bench.contract import contract_lines
+from edtest.bench.emulator import Injection, prepared_command
+from edtest.bench.factory import open_bus, open_virtual_bench
+from edtest.bench.profile import ErrorWindow, Startup, load_profile
+from edtest.params import Termination, TestSetup, TorqueStep
+from edtest.record import StopCode
+from edtest.run.runner import run_test
+from edtest.vectors import (
     CMD_ENABLE,
     CMD_SPEED_RPM,
     CMD_TORQUE_NM,
-    FAULT_BATTERY_SIM,
     FAULT_CHECKSUM,
     FAULT_COMM_TIMEOUT,
     FAULT_EDS,
     MEAS_DC_VOLTAGE_V,
     MEAS_FAULT_BITS,
-    BenchIdentity,
 )
-from edtest.bench.can import CanBench
-from edtest.bench.factory import open_bus, open_virtual_bench
-from edtest.bench.profile import ErrorWindow, Startup, load_profile
-from edtest.emulator import Injection, prepared_command
-from edtest.params import Termination, TestSetup, TorqueStep
-from edtest.run.record import StopCode
-from edtest.run.runner import run_test
-
-from spec_devices import SpecDevices  # tests/bench is on the path (rootdir-relative imports)
 
 SETUP = TestSetup()
 SHORT = replace(SETUP, termination=Termination(max_time_s=1.0))
@@ -61,13 +61,14 @@ def _drive(bench: CanBench, steps: int, speed_rpm: float = 300.0, torque_nm: flo
 
 
 def test_the_spec_devices_run_a_short_test_without_a_fault() -> None:
-    bench, devices = _bench(setup=SHORT)
+    bench, _ = _bench(setup=SHORT)
     with bench:
         record = run_test(SHORT, bench)
     assert record.stop.code is StopCode.MAX_TIME, record.stop.message
     periods = record.extras["feedback_period_s"]
     assert set(periods) == {"DynoFb", "EdsFb", "EdsDcLink", "EdsTemp", "BsimFb"}
     assert all(p["mean_s"] == pytest.approx(0.01) for p in periods.values())  # E5, measured and reported
+    assert contract_lines(record.extras)[0].startswith("  feedback period: mean DynoFb 10.00, EdsFb 10.00")
 
 
 def test_a_mode_echo_that_does_not_follow_is_a_fault_after_the_echo_time() -> None:
@@ -133,7 +134,7 @@ def test_no_off_between_the_torque_step_and_the_cycles() -> None:
 
 
 def test_under_voltage_is_armed_only_after_the_battery_simulator_reports_output_on() -> None:
-    bench, devices = _bench({"precharge_s": 0.3}, setup=SHORT)  # 0 V while pre-charging
+    bench, _ = _bench({"precharge_s": 0.3}, setup=SHORT)  # 0 V while pre-charging
     with bench:
         record = run_test(SHORT, bench)
     assert record.stop.code is StopCode.MAX_TIME, record.stop.message
@@ -176,6 +177,8 @@ def test_the_error_window_absorbs_isolated_errors_and_reports_them() -> None:
         window = bench.extras()["can_error_window"]
     assert window["frames"] == 100 and window["max_errors"] == 1
     assert window["errors"]["DynoFb"] == {"checksum": 2, "counter": 0}  # frames 150 and 300
+    assert ("  CAN error window used (1 in 100 frames): 10 isolated errors absorbed (DynoFb 2, EdsFb 2, "
+            "EdsDcLink 2, EdsTemp 2, BsimFb 2)") in contract_lines(bench.extras())  # the run's summary
 
 
 def test_the_error_window_stops_on_more_errors_than_it_allows() -> None:

@@ -15,7 +15,7 @@ from edtest.cli import main
 from edtest.conformance import conformance_of_spec
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
-from spec_devices import SpecDevices  # noqa: E402  (the second device set lives with the bench tests)
+from spec_devices import SpecDevices
 
 
 def _only_jitter_not_judged(report) -> None:
@@ -66,3 +66,16 @@ def test_the_command_line_on_a_missing_interface_is_one_line(capsys: pytest.Capt
     assert main(["conformance", "--bench", "can0"]) == 4
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("edtest: bench can0:")
+
+
+def test_a_lab_dbc_is_tested_through_its_profile() -> None:
+    lab = Path(__file__).resolve().parents[1] / "bench" / "data" / "lab_profile.yaml"
+    report = conformance_of_spec("virtual", lab)  # 29-bit ids, 20 ms feedback, no RampDown, no BSIM mode
+    assert report.passed, report.text()
+    subjects = {r.subject for r in report.results if r.clause == "F2"}
+    assert subjects == {"LB_DYN_ACT", "LB_INV_ACT", "LB_BAT_ACT"}
+    f1 = next(r for r in report.results if r.clause == "F1" and r.subject == "LB_DYN_ACT")
+    assert f1.passed and f1.limit.startswith("29-bit")
+    assert not any(r.title.startswith("RampDown") for r in report.results)
+    for r in report.not_judged():
+        assert r.title == "jitter" or (r.subject == "BSIM" and "reset at the bench" in r.measured)
