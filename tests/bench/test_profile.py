@@ -97,14 +97,19 @@ def test_lab_dbc_runs_the_same_exchange_as_the_shipped_dbc(tmp_path: Path) -> No
     lab = _run_exchange(load_profile(LAB_PROFILE), tmp_path)
     assert shipped[-1, MEAS_SPEED_RPM] > 1000.0 and shipped[-1, MEAS_TORQUE_NM] > 700.0
     assert not shipped[:, MEAS_FAULT_BITS].any() and not lab[:, MEAS_FAULT_BITS].any()
-    # the same plant behind both; the differences are the lab DBC's coarser resolutions
-    # (0.02 rad/s = 0.19 rpm, 0.5 N*m, 5 A current limits, 10 mOhm/1000 resistance)
-    assert np.abs(lab[:, MEAS_SPEED_RPM] - shipped[:, MEAS_SPEED_RPM]).max() < 0.3
-    assert np.abs(lab[:, MEAS_TORQUE_NM] - shipped[:, MEAS_TORQUE_NM]).max() < 0.6
-    assert np.abs(lab[:, MEAS_DC_VOLTAGE_V] - shipped[:, MEAS_DC_VOLTAGE_V]).max() < 0.2
-    assert np.abs(lab[:, MEAS_DC_CURRENT_A] - shipped[:, MEAS_DC_CURRENT_A]).max() < 0.5
+    # The lab DBC's feedback comes every 20 ms (its GenMsgCycleTime, docs/can.md F2), so on the
+    # 10 ms steps a lab frame is fresh on every other step (the emulator's ticks 1, 3, ...: steps
+    # 0, 2, ...) and held on the next; the fresh ones are the same plant as the shipped DBC's, the
+    # differences its coarser resolutions (0.02 rad/s = 0.19 rpm, 0.5 N*m, 5 A current limits,
+    # 10 mOhm/1000 resistance).
+    assert np.array_equal(lab[1::2, MEAS_SPEED_RPM], lab[0:-1:2, MEAS_SPEED_RPM])
+    fresh_lab, fresh = lab[0::2], shipped[0::2]
+    assert np.abs(fresh_lab[:, MEAS_SPEED_RPM] - fresh[:, MEAS_SPEED_RPM]).max() < 0.3
+    assert np.abs(fresh_lab[:, MEAS_TORQUE_NM] - fresh[:, MEAS_TORQUE_NM]).max() < 0.6
+    assert np.abs(fresh_lab[:, MEAS_DC_VOLTAGE_V] - fresh[:, MEAS_DC_VOLTAGE_V]).max() < 0.2
+    assert np.abs(fresh_lab[:, MEAS_DC_CURRENT_A] - fresh[:, MEAS_DC_CURRENT_A]).max() < 0.5
     for col in (MEAS_WINDING_TEMP_C, MEAS_INVERTER_TEMP_C):
-        assert np.abs(lab[:, col] - shipped[:, col]).max() < 0.11
+        assert np.abs(fresh_lab[:, col] - fresh[:, col]).max() < 0.11
 
 
 @pytest.mark.parametrize("old,new,line_needle,expected", [
