@@ -42,6 +42,8 @@ class Spec:
     bsim_voltage_tol: float = 0.01  # D3: BatteryEmulation: |U - (OCV - I*R)| <= 1 % OCV + 1 V
     watchdog_s: float = 0.1  # D8: commands lost longer than 0.1 s in a non-idle mode
     watchdog_react_s: float = 0.05  # D8: ... the safe state and the fault flag within 50 ms more
+    watchdog_early_s: float = 0.06  # D8: not before (a device that trips on 1-3 lost frames)
+    tester_s: float = 0.1  # how early the tester's receive times may make a device look (D6)
     reset_s: float = 1.0  # D6: idle commanded in valid frames for 1 s clears a latched fault
     reset_margin_s: float = 0.2  # D6: ... reported within 0.2 s after that
     bad_frame_react_s: float = 0.1  # D7: a bad command frame sets the fault flag within 0.1 s
@@ -293,8 +295,8 @@ class _Judge:
                 continue
             t = _first_time(_series(lost, flag), bool, t_lost)
             self.add("D8", "commands lost: fault flag set and held", name,
-                     not math.isnan(t) and sp.watchdog_s - 0.02 <= t <= sp.watchdog_s + sp.watchdog_react_s,
-                     _ms(t), f"{(sp.watchdog_s - 0.02) * 1e3:.0f}-{(sp.watchdog_s + sp.watchdog_react_s) * 1e3:.0f} ms")
+                     not math.isnan(t) and sp.watchdog_early_s <= t <= sp.watchdog_s + sp.watchdog_react_s,
+                     _ms(t), f"{sp.watchdog_early_s * 1e3:.0f}-{(sp.watchdog_s + sp.watchdog_react_s) * 1e3:.0f} ms")
             safe = {"dyno": "ramp_down" if "ramp_down" in self.profile.states("dyno_mode_fb") else "idle",
                     "eds": "idle", "bat": "idle"}[device]
             if self.profile.has(_ECHO[device]):
@@ -304,9 +306,9 @@ class _Judge:
                          f"<= {(sp.watchdog_s + sp.watchdog_react_s) * 1e3:.0f} ms")
             t = _first_time(_series(self.frames("reset"), flag), lambda v: not v, self.t0("reset"))
             self.add("D6", "latched fault cleared by idle commands (counters restarted at 5)", name,
-                     not math.isnan(t) and sp.reset_s - 0.05 <= t <= sp.reset_s + sp.reset_margin_s,
+                     not math.isnan(t) and sp.reset_s - sp.tester_s <= t <= sp.reset_s + sp.reset_margin_s,
                      _ms(t) if self.resettable(device) else _NO_RESET,
-                     f"{(sp.reset_s - 0.05) * 1e3:.0f}-{(sp.reset_s + sp.reset_margin_s) * 1e3:.0f} ms",
+                     f"{(sp.reset_s - sp.tester_s) * 1e3:.0f}-{(sp.reset_s + sp.reset_margin_s) * 1e3:.0f} ms",
                      self.resettable(device))
         # the dynamometer ramps to standstill from its measured speed at the last RampRate
         speeds = _series(lost, "speed_rpm")

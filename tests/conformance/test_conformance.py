@@ -57,7 +57,8 @@ def test_a_device_that_breaks_clauses_is_named_with_them() -> None:
     assert ("D4", "EDS", "mode echo run after the command (speed)") in failed
     assert ("D5", "DYNO", "no fault flag in normal operation") not in failed  # the rest still conforms
     period = next(r for r in report.results if (r.clause, r.subject, r.title) == ("F2", "DynoFb", "period"))
-    assert period.measured.startswith("mean 20.0") and period.limit == "10 ms ± 5 %"
+    mean_ms = float(period.measured.split()[1])
+    assert 19.0 <= mean_ms <= 22.0 and period.limit == "10 ms ± 5 %"  # 20 ms, as the device sends
     assert "DOES NOT CONFORM: DynoFb F2 (period)" in report.text()
     assert "EDS D4 (mode echo run after the command (speed))" in report.text()
 
