@@ -8,6 +8,7 @@ Subcommands, each a thin adapter onto the stage that does the work::
     edtest plan schema
     edtest cycles            (the built-in cycle library with its statistics)
     edtest conformance --bench can0   (the devices against docs/can.md)
+    edtest sweep testplans/sweeps/bus_payload_ratio.yaml [--scheduler ADDRESS]
 
 Exit codes: 0 success, 1 a check failed or the run was aborted, 2 bad command line (argparse),
 4 bad input (plan, vehicle file, cycle, bench spec), with one line naming file, line and field.
@@ -137,6 +138,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("plugins", help="list the installed benches, check types and battery models")
     p.set_defaults(func=_plugins)
+
+    from edtest.sweep.cli import add_parser as add_sweep
+
+    add_sweep(sub)
     return parser
 
 

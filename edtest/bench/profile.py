@@ -15,6 +15,8 @@ The format (see ``default_profile.yaml`` beside this module and ``docs/can.md``)
     bitrate: 500000                  # passed to python-can (interfaces that set it)
     safe_stop: {dyno_ramp_rate_rpm_per_s: 1000, min_duration_s: 0.1, max_duration_s: 10,
                 max_hold_s: 1}
+    instruments: {torque_pct_of_full_scale: 0.05, ...}   # optional: the measuring chain's
+                                     # accuracy (keys of a characterisation's instruments)
     commands:                        # messages edtest sends, by DBC message name
       DynoCmd:
         cycle_time_s: 0.01           # optional; default the DBC's GenMsgCycleTime
@@ -35,7 +37,7 @@ from __future__ import annotations
 
 import difflib
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -166,6 +168,7 @@ class ProfileSpec(_Model):
     startup: StartupSpec = Field(default_factory=StartupSpec)
     mode_echo_timeout_s: float = Field(default=0.2, gt=0)
     error_window: ErrorWindowSpec | None = None
+    instruments: dict[str, float] = Field(default_factory=dict)
     commands: dict[str, MessageSpec]
     feedback: dict[str, MessageSpec]
 
@@ -215,6 +218,9 @@ class BenchProfile:
     startup: Startup = Startup(1.0, 2.0)
     mode_echo_timeout_s: float = 0.2
     error_window: ErrorWindow | None = None
+    #: Accuracy bounds of the bench's measuring chain (a characterisation's ``instruments`` keys,
+    #: e.g. ``torque_pct_of_full_scale``); they replace the plan's values key by key.
+    instruments: dict[str, float] = field(default_factory=dict)
 
     def message_for(self, logical: str) -> MessageCodec:
         """The codec of the message carrying ``logical``."""
@@ -325,6 +331,7 @@ class _Binder:
             mode_echo_timeout_s=spec.mode_echo_timeout_s,
             error_window=None if spec.error_window is None else ErrorWindow(
                 spec.error_window.frames, spec.error_window.max_errors),
+            instruments=dict(spec.instruments),
         )
 
     def message(self, msg: Any, ms: MessageSpec, direction: str, at: tuple,
