@@ -118,7 +118,9 @@ class CanBench(Bench):
         self.supervisor = Supervisor(
             profile.feedback, timeout, period_tolerance=setup.limits.feedback_period_tolerance_pct / 100.0,
             mode_echo_timeout_s=profile.mode_echo_timeout_s, error_window=profile.error_window,
-            clock=self.run_time_s)
+            clock=self.run_time_s,  # lock-step: a device answers on whole steps of the bench
+            periods_s=None if realtime else {c.name: max(1, round(c.cycle_time_s / self.dt_s)) * self.dt_s
+                                             for c in profile.feedback})
         self._phase_tick = 0  # the step at which the current run phase started (its t = 0)
         self._modes: dict[str, str] = {}  # the mode commands last sent (logical -> state)
         self._bsim_ready_s: float | None = None

@@ -148,12 +148,16 @@ class Supervisor:
     def __init__(self, feedback: tuple[MessageCodec, ...], timeout_s: float, *,
                  period_tolerance: float = math.inf, mode_echo_timeout_s: float = math.inf,
                  error_window: ErrorWindow | None = None,
-                 clock: Callable[[], float] | None = None) -> None:
+                 clock: Callable[[], float] | None = None,
+                 periods_s: dict[str, float] | None = None) -> None:
         self.timeout_s = timeout_s
         self.period_tolerance = period_tolerance
         self.mode_echo_timeout_s = mode_echo_timeout_s
         self.error_window = error_window
         self.clock = clock  # the run's clock for the "at t = ..." of every message (None: now_s)
+        # the period each feedback message should come at (default its cycle time; lock-step:
+        # whole control steps, as the bench is stepped)
+        self.periods_s = {c.name: c.cycle_time_s for c in feedback} | (periods_s or {})
         self.streams = {_key(c.frame_id, c.is_extended_id): _Stream(c, 0.0) for c in feedback}
         self.meas = new_measurement()
         self.fault: Fault | None = None
@@ -275,7 +279,7 @@ class Supervisor:
             stream.n_intervals += 1
             stream.sum_intervals += gap
             stream.window.append(gap)
-            cycle = stream.codec.cycle_time_s
+            cycle = self.periods_s[stream.codec.name]
             if len(stream.window) >= max(10, round(1.0 / cycle)):  # about 1 s of frames
                 mean = sum(stream.window) / len(stream.window)
                 stream.window = []
@@ -284,7 +288,7 @@ class Supervisor:
                 if abs(mean - cycle) > self.period_tolerance * cycle:
                     c = stream.codec
                     self.latch(FAULT_COMM_TIMEOUT, f"{c.name} (0x{c.frame_id:X}) comes every "
-                               f"{mean * 1e3:.1f} ms on average, its cycle time is {cycle * 1e3:g} ms "
+                               f"{mean * 1e3:.1f} ms on average, its period is {cycle * 1e3:g} ms "
                                f"± {self.period_tolerance * 100:g} %, at t = {self._t(now_s):.3f} s", now_s)
         stream.last_stamp = stamp_s
 
@@ -295,7 +299,7 @@ class Supervisor:
         for s in self.streams.values():
             gaps = np.asarray(s.intervals, dtype=np.float64)
             out[s.codec.name] = {
-                "cycle_s": s.codec.cycle_time_s,
+                "cycle_s": self.periods_s[s.codec.name],
                 "mean_s": s.sum_intervals / s.n_intervals if s.n_intervals else math.nan,
                 "p99_s": float(np.percentile(gaps, 99)) if gaps.size else math.nan,
                 "max_s": float(gaps.max()) if gaps.size else math.nan,

@@ -96,7 +96,7 @@ def test_feedback_at_twice_its_cycle_time_is_a_fault_with_the_measured_period() 
         fault = bench.fault
         periods = bench.extras()["feedback_period_s"]
     assert fault is not None and fault.bit == FAULT_COMM_TIMEOUT
-    assert re.search(r"DynoFb \(0x200\) comes every (19\.9|20\.0) ms on average, its cycle time is 10 ms ± 20 %", fault.message)
+    assert re.search(r"DynoFb \(0x200\) comes every (19\.9|20\.0) ms on average, its period is 10 ms ± 20 %", fault.message)
     assert 150 <= k <= 210  # the first 1-s window (100 intervals of 20 ms)
     assert periods["DynoFb"]["mean_s"] == pytest.approx(0.02, abs=2e-4)
 
@@ -216,3 +216,13 @@ def test_a_stop_in_the_torque_step_keeps_its_rows() -> None:
     assert np.all(np.diff(record["time_s"]) > 0) and record["meas_speed_rpm"].max() > 100.0
     times = _times(record.stop.message)
     assert abs(times[0] - times[-1]) <= 0.011, record.stop.message
+
+
+def test_lock_step_judges_the_period_in_whole_steps_of_the_bench() -> None:
+    coarse = replace(SETUP, control=replace(SETUP.control, dt_s=0.05),
+                     limits=replace(SETUP.limits, feedback_timeout_s=0.2))
+    bench, _ = _bench({"dt_s": 0.05, "precharge_s": 0.0}, setup=coarse)
+    with bench:
+        assert _drive(bench, 60) == -1  # a frame per 50 ms step is what a stepped device can send
+        period = bench.extras()["feedback_period_s"]["DynoFb"]
+    assert period["cycle_s"] == pytest.approx(0.05) and period["mean_s"] == pytest.approx(0.05)
