@@ -366,4 +366,10 @@ def judge(trace: Trace, profile: BenchProfile, cmd: dict[str, float], spec: Spec
     j.frame_clauses()
     j.device_clauses()
     j.fault_clauses()
+    if trace.max_send_gap_s > spec.watchdog_early_s:  # the host paused the tester's own commands
+        why = (f" (not judged: the tester's own commands paused {trace.max_send_gap_s * 1e3:.0f} ms on this "
+               f"host, so a device's watchdog (D8) may rightly have tripped)")
+        for r in j.results:
+            if r.clause.startswith("D"):
+                r.measured, r.judged = r.measured + why, False
     return j.results

@@ -62,6 +62,7 @@ class Trace:
     phases: dict[str, tuple[float, float]] = field(default_factory=dict)  # name -> (start, end)
     sent: dict[str, int] = field(default_factory=dict)  # command frames per message
     lateness_s: list[float] = field(default_factory=list)  # the tester's own tick lateness
+    max_send_gap_s: float = 0.0  # the longest pause of the tester's own commands (not silences)
 
     def host_lateness_p99_s(self) -> float:
         """How late the tester itself woke up (p99, s): the host's scheduling, which a timing
@@ -111,6 +112,7 @@ def drive(bus: can.BusABC, profile: BenchProfile, phases: list[Phase], *, dt_s: 
             trace.frames.append(Frame(time.perf_counter(), float(msg.timestamp or 0.0), codec,
                                       msg.arbitration_id, bool(msg.is_extended_id), msg.dlc, data, decoded))
 
+    silent_before = True
     for phase in phases:
         start = time.perf_counter()
         if phase.counter_start is not None:
@@ -122,6 +124,8 @@ def drive(bus: can.BusABC, profile: BenchProfile, phases: list[Phase], *, dt_s: 
                 for codec in profile.commands:
                     if now - last_sent[codec.name] < codec.cycle_time_s - 0.5 * dt_s:
                         continue
+                    if last_sent[codec.name] > 0 and not silent_before:
+                        trace.max_send_gap_s = max(trace.max_send_gap_s, now - last_sent[codec.name])
                     last_sent[codec.name] = now
                     data = bytearray(codec.encode(phase.values, counter[codec.name]))
                     counter[codec.name] += 1
@@ -131,9 +135,11 @@ def drive(bus: can.BusABC, profile: BenchProfile, phases: list[Phase], *, dt_s: 
                     bus.send(can.Message(arbitration_id=codec.frame_id, is_extended_id=codec.is_extended_id,
                                          data=bytes(data)))
                     trace.sent[codec.name] += 1
+            silent_before = False
             k += 1
             tick = min(start + k * dt_s, start + phase.duration_s)
             receive(tick)
             trace.lateness_s.append(time.perf_counter() - tick)
         trace.phases[phase.name] = (start, time.perf_counter())
+        silent_before = phase.values is None
     return trace

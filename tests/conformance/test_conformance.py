@@ -21,7 +21,8 @@ from spec_devices import SpecDevices
 def _only_jitter_not_judged(report) -> None:
     """Clauses the host could not judge: only the jitter, and only with the host's lateness named."""
     for r in report.not_judged():
-        assert r.clause == "F2" and r.title == "jitter" and "host overloaded" in r.measured
+        assert (r.clause == "F2" and r.title == "jitter" and "host overloaded" in r.measured) or (
+            r.clause.startswith("D") and "the tester's own commands paused" in r.measured)
 
 
 def test_the_shipped_emulator_conforms_through_the_pytest_items(pytester: pytest.Pytester) -> None:
@@ -31,7 +32,8 @@ def test_the_shipped_emulator_conforms_through_the_pytest_items(pytester: pytest
     assert outcomes.get("passed", 0) + outcomes.get("skipped", 0) == 68
     assert outcomes.get("passed", 0) >= 63
     skipped = [line for line in result.stdout.lines if line.startswith("SKIPPED")]
-    assert all("F2" in line and "host overloaded" in line for line in skipped)
+    assert all(("F2" in line and "host overloaded" in line) or "the tester's own commands paused" in line
+               for line in skipped)
 
 
 def test_the_second_device_set_conforms() -> None:
@@ -79,4 +81,5 @@ def test_a_lab_dbc_is_tested_through_its_profile() -> None:
     assert f1.passed and f1.limit.startswith("29-bit")
     assert not any(r.title.startswith("RampDown") for r in report.results)
     for r in report.not_judged():
-        assert r.title == "jitter" or (r.subject == "BSIM" and "reset at the bench" in r.measured)
+        assert r.title == "jitter" or (r.subject == "BSIM" and "reset at the bench" in r.measured) or (
+            "the tester's own commands paused" in r.measured)
