@@ -68,7 +68,7 @@ def _conformance(args: argparse.Namespace) -> int:
     if args.out:
         report.write_json(Path(args.out))
         print(f"  report: {args.out}")
-    return EXIT_OK if report.passed else EXIT_FAILED
+    return EXIT_OK if report.passed and report.conclusive else EXIT_FAILED
 
 
 def _plan(args: argparse.Namespace) -> int:

@@ -59,6 +59,12 @@ class ConformanceReport:
     def not_judged(self) -> list[ClauseResult]:
         return [r for r in self.results if r.verdict == "not judged"]
 
+    @property
+    def conclusive(self) -> bool:
+        """False when device clauses could not be judged (the host paused the tester itself)."""
+        return not any(r.clause.startswith("D") and "the tester's own commands paused" in r.measured
+                       for r in self.not_judged())
+
     def text(self) -> str:
         """The report for people: one line per clause and subject, then the verdict."""
         head = (f"edtest conformance: {self.bench} ({self.profile}), {self.frames} feedback frames "
@@ -69,6 +75,8 @@ class ConformanceReport:
         nj = self.not_judged()
         verdict = "CONFORMS" if not failed else "DOES NOT CONFORM: " + "; ".join(
             f"{r.subject} {r.clause} ({r.title})" for r in failed)
+        if not failed and not self.conclusive:
+            verdict = "INCONCLUSIVE: the host paused the tester itself; run again on an unloaded machine"
         if nj:
             verdict += f" ({len(nj)} clauses not judged: the N/J lines say why)"
         lines.append(f"  {sum(r.verdict == 'pass' for r in self.results)} passed, {len(failed)} failed, "
