@@ -286,6 +286,9 @@ class Limits:
     max_inverter_temp_c: float = 105.0
     feedback_timeout_s: float = 0.1
     standstill_rpm: float = 20.0  # the safe stop ends when |measured speed| is at most this
+    # CAN benches: each feedback message's mean period over 1 s within this much of its
+    # cycle time, % (docs/can.md E5)
+    feedback_period_tolerance_pct: float = 20.0
 
 
 @dataclass(frozen=True)

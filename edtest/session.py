@@ -333,6 +333,9 @@ def summary_lines(run: PlanRun) -> list[str]:
     if lateness:
         lines.append("  loop lateness " + ", ".join(
             f"{k} {1e3 * v:.3f} ms" for k, v in lateness.items() if isinstance(v, float)))
+    from edtest.bench.contract import contract_lines  # docs/can.md E5, E7, G2
+
+    lines += contract_lines(rec.extras)
     if run.report is not None:
         lines.append(f"  report: {run.report / 'report.html'}")
     elif run.report_error:

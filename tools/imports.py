@@ -44,6 +44,7 @@ LAYERS: dict[str, int] = {
     "emulate": 11,  # `python -m edtest.emulate`: the emulator command (plan + bench), a root
     "run": 6,
     "characterise": 7,  # the characterisation run (GB/T 18488 grid) and its analysis: above metrics
+    "conformance": 6,  # docs/can.md device conformance test: drives a bench before any run
     "metrics": 7,
     "checks": 8,
     "report": 9,

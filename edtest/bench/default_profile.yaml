@@ -18,6 +18,12 @@ safe_stop:
   follow_time_s: 0.3               # ... for this long: emergency stop (docs/safety.md)
   torque_tolerance_nm: 100         # |torque| still above this follow_time_s after the stop: e-stop
   current_tolerance_a: 30          # |DC current| still above this follow_time_s after the stop: e-stop
+startup:                           # docs/can.md G2, E3
+  wait_s: 1.0                      # every feedback message heard once, devices idle
+  bsim_ready_s: 2.0                # battery simulator echoes BatteryEmulation (pre-charge done)
+mode_echo_timeout_s: 0.2           # a mode echo that differs from the command longer than this is a fault
+# error_window: {frames: 100, max_errors: 1}   # off by default: isolated checksum/counter
+#                                              # errors tolerated (AUTOSAR E2E-like), reported
 
 commands:
   EStop:                             # emergency stop of every device (docs/safety.md)

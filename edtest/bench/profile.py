@@ -153,6 +153,16 @@ class SafeStopSpec(_Model):
     current_tolerance_a: float = Field(default=30.0, gt=0, le=1_000)
 
 
+class StartupSpec(_Model):
+    wait_s: float = Field(default=1.0, gt=0)
+    bsim_ready_s: float = Field(default=2.0, gt=0)
+
+
+class ErrorWindowSpec(_Model):
+    frames: int = Field(ge=2)
+    max_errors: int = Field(ge=1)
+
+
 class ProfileSpec(_Model):
     name: str
     dbc: str
@@ -160,6 +170,9 @@ class ProfileSpec(_Model):
     log_format: Literal["blf", "asc"] = "blf"
     bitrate: int | None = 500_000
     safe_stop: SafeStopSpec = Field(default_factory=SafeStopSpec)
+    startup: StartupSpec = Field(default_factory=StartupSpec)
+    mode_echo_timeout_s: float = Field(default=0.2, gt=0)
+    error_window: ErrorWindowSpec | None = None
     instruments: dict[str, float] = Field(default_factory=dict)
     commands: dict[str, MessageSpec]
     feedback: dict[str, MessageSpec]
@@ -181,6 +194,23 @@ class SafeStop:
 
 
 @dataclass(frozen=True)
+class Startup:
+    """How long CanBench waits at the start (docs/can.md G2, E3)."""
+
+    wait_s: float  # every feedback message heard once, with the devices idle
+    bsim_ready_s: float  # the battery simulator echoes BatteryEmulation (its output is on)
+
+
+@dataclass(frozen=True)
+class ErrorWindow:
+    """Isolated checksum/counter errors tolerated (docs/can.md E7): at most ``max_errors`` in
+    the last ``frames`` frames of one message; off (None) by default."""
+
+    frames: int
+    max_errors: int
+
+
+@dataclass(frozen=True)
 class BenchProfile:
     """A profile checked against its DBC: the codecs of every command and feedback message."""
 
@@ -194,6 +224,9 @@ class BenchProfile:
     log_format: Literal["blf", "asc"]
     bitrate: int | None
     safe_stop: SafeStop
+    startup: Startup = Startup(1.0, 2.0)
+    mode_echo_timeout_s: float = 0.2
+    error_window: ErrorWindow | None = None
     #: Accuracy bounds of the bench's measuring chain (a characterisation's ``instruments`` keys,
     #: e.g. ``torque_pct_of_full_scale``); they replace the plan's values key by key.
     instruments: dict[str, float] = field(default_factory=dict)
@@ -247,8 +280,10 @@ def _allowed_keys(at: tuple) -> str:
     walk = [p for p in at[:-1]]
     if walk and walk[0] in ("commands", "feedback"):
         model = MessageSpec if len(walk) == 2 else SignalSpec if len(walk) >= 4 else MessageSpec
-    elif walk and walk[0] == "safe_stop":
-        model = SafeStopSpec
+    elif walk and walk[0] in ("safe_stop", "startup", "error_window"):
+        sections: dict[str, type[BaseModel]] = {
+            "safe_stop": SafeStopSpec, "startup": StartupSpec, "error_window": ErrorWindowSpec}
+        model = sections[walk[0]]
     return ", ".join(model.model_fields)
 
 
@@ -304,6 +339,10 @@ class _Binder:
             safe_stop=SafeStop(ss.dyno_ramp_rate_rpm_per_s, ss.min_duration_s, ss.max_duration_s,
                                ss.max_hold_s, ss.follow_tolerance_rpm, ss.follow_time_s,
                                ss.torque_tolerance_nm, ss.current_tolerance_a),
+            startup=Startup(spec.startup.wait_s, spec.startup.bsim_ready_s),
+            mode_echo_timeout_s=spec.mode_echo_timeout_s,
+            error_window=None if spec.error_window is None else ErrorWindow(
+                spec.error_window.frames, spec.error_window.max_errors),
             instruments=dict(spec.instruments),
         )
 

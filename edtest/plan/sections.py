@@ -321,6 +321,9 @@ class LimitsModel(Section):
     feedback_timeout_s: Positive
     standstill_rpm: Annotated[float, Field(gt=0, le=200)] = Field(
         default=20.0, description="the safe stop ends at |measured speed| <= this, rpm")
+    feedback_period_tolerance_pct: Positive = Field(
+        20.0, description="CAN bench: each feedback message's mean period over 1 s within this "
+                          "much of its cycle time, % (docs/can.md E5)")
 
 
 class TorqueStepModel(Section):
