@@ -261,7 +261,8 @@ class BenchEmulator:
         self.values.update(decoded.values)
         if decoded.values.get("emergency_stop") == "stop" and self.estopped_at_s is None:
             self.estopped_at_s = now_s  # every device trips, latched until a reset at the bench
-        mode = decoded.values.get(_MODE_OF[device])
+        mode_key = _MODE_OF.get(device)  # the e-stop message carries no mode
+        mode = None if mode_key is None else decoded.values.get(mode_key)
         if mode is not None:
             if mode != "idle":
                 self._idle_since[device] = None

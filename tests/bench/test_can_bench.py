@@ -102,9 +102,14 @@ def test_frozen_alive_counter_stops_and_the_safe_state_is_sent(tmp_path: Path) -
     assert speed_at_stop > 350.0
     # ramped down at 1000 rpm/s until the measured speed is at the standstill threshold
     assert abs(bench.emulator.meas[MEAS_SPEED_RPM]) <= SETUP.limits.standstill_rpm
-    assert bench.extras()["safe_stop"]["outcome"] == "standstill"
+    # DynoFb's frames with the frozen counter are not used (docs/can.md F4, no error window), so
+    # the bench cannot confirm the standstill from its own measurement: it escalates
+    safe = bench.extras()["safe_stop"]
+    assert safe["outcome"] == "emergency stop, standstill not confirmed"
+    assert safe["escalation"].startswith("dynamometer did not follow the safe-stop ramp")
     last = {f["name"]: f["signals"] for f in frames if f["dir"] == "tx"}
     assert last["EdsCmd"]["EdsCmd_TorqueSetpoint"] == 0.0 and last["EdsCmd"]["EdsCmd_Mode"] == "Standby"
+    assert last["EStop"]["EStop_Request"] == "EmergencyStop"
     assert last["DynoCmd"]["DynoCmd_Mode"] == "Off" and last["BsimCmd"]["BsimCmd_Mode"] == "Off"
     assert last["BsimLimits"]["BsimLimits_MaxDischargeCurrent"] == 0.0
 
