@@ -7,6 +7,8 @@ Subcommands, each a thin adapter onto the stage that does the work::
     edtest plan validate testplans/ccbc_bus.yaml
     edtest plan schema
     edtest cycles            (the built-in cycle library with its statistics)
+    edtest report RUN_DIR    (report any run folder: complete, stopped or killed mid-run)
+    edtest resume RUN_DIR    (continue an interrupted run from its last completed cycle)
 
 Exit codes: 0 success, 1 a check failed or the run was aborted, 2 bad command line (argparse),
 4 bad input (plan, vehicle file, cycle, bench spec), with one line naming file, line and field.
@@ -78,6 +80,29 @@ def _cycles(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _report(args: argparse.Namespace) -> int:
+    from edtest.runfolder import report_folder
+
+    folder, record, results = report_folder(Path(args.run_dir), pdf=not args.no_pdf)
+    failed = [r.name for r in results if not r.passed]
+    print(f"{folder}: {record.stop.message}")
+    print(f"  recorded {record.duration_s:.2f} s ({record.n_steps} steps), "
+          f"{record.cycles_completed} whole cycle(s); checks: {len(results) - len(failed)} "
+          f"passed, {len(failed)} failed" + (f" ({', '.join(failed)})" if failed else ""))
+    print(f"  report: {folder / 'report.html'}")
+    return EXIT_OK if not record.stop.aborted and not failed else EXIT_FAILED
+
+
+def _resume(args: argparse.Namespace) -> int:
+    from edtest.runfolder import resume_folder
+    from edtest.session import SessionOutcome
+
+    run = resume_folder(Path(args.run_dir), bench_spec=args.bench, pdf=not args.no_pdf)
+    outcome = SessionOutcome([run])
+    print(outcome.summary_text())
+    return EXIT_OK if outcome.passed else EXIT_FAILED
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = argparse.ArgumentParser(prog="edtest", description=__doc__.split("\n")[0])
@@ -112,6 +137,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("cycles", help="list the built-in driving cycles with their statistics")
     p.set_defaults(func=_cycles)
+
+    p = sub.add_parser("report", help="write the report of a run folder, complete or not")
+    p.add_argument("run_dir", help="the run folder (reports/<plan>-<timestamp>)")
+    p.add_argument("--no-pdf", action="store_true", help="HTML only (faster)")
+    p.set_defaults(func=_report)
+
+    p = sub.add_parser("resume", help="continue an interrupted run from its last completed cycle")
+    p.add_argument("run_dir", help="the run folder of the interrupted run")
+    p.add_argument("--bench", default=None, help="must be the run's bench (default: the run's)")
+    p.add_argument("--no-pdf", action="store_true", help="HTML only (faster)")
+    p.set_defaults(func=_resume)
     return parser
 
 

@@ -76,18 +76,20 @@ class BenchOptions:
 
 
 def run_on_bench(bench: BenchOptions, setup: Any, *, meta: dict[str, Any],
-                 progress: ProgressFn | None, log_dir: Path | None = None) -> Any:
+                 progress: ProgressFn | None, log_dir: Path | None = None,
+                 stream: Any = None, resume: Any = None) -> Any:
     """Open the bench for ``setup`` and run the test on it; returns the RunRecord.
 
     A CAN bench logs its traffic into ``log_dir`` (the report then moves the log into the run
-    folder); ``None``: a temporary folder.
+    folder); ``None``: a temporary folder. ``stream`` and ``resume``: see
+    :func:`edtest.run.runner.run_test`.
     """
     from edtest.bench.factory import open_bench
     from edtest.run.runner import run_test
 
     with open_bench(bench.spec, setup, log_dir=log_dir, profile=bench.profile,
                     realtime=bench.realtime) as bench:
-        return run_test(setup, bench, meta=meta, progress=progress)
+        return run_test(setup, bench, meta=meta, progress=progress, stream=stream, resume=resume)
 
 
 def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_root: Path | None,
@@ -104,32 +106,52 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
     BenchConnectionError
         The bench could not be opened (the caller turns it into one line and exit code 4).
     """
-    from edtest.metrics.core import compute_metrics
+    from edtest import runfolder
 
     run = PlanRun(plan, system, bench)
     setup = plan.to_setup(system)
+    folder = stream = None
+    if report_root is not None:  # the run folder first: the run streams its data into it
+        folder, stream = runfolder.start(plan, system, bench, report_root)
     try:
         run.record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
-                                  log_dir=None if report_root is None else report_root / "can-logs")
+                                  log_dir=None if report_root is None else report_root / "can-logs",
+                                  stream=stream)
     except BenchConnectionError:
+        if folder is not None:
+            stream.close()
+            runfolder.remove_unstarted(folder)
         raise
     except Exception as error:  # noqa: BLE001 - kept, so that the plan's checks fail, not re-run
         run.error = error
         return run
-    run.metrics = compute_metrics(run.record, **_segment_weighting(setup.cycle,
-                                                                   plan.cycle.vehicle_class))
-    if plan.control.compare_without_preview and not run.record.stop.aborted:
-        _baseline_without_preview(run, setup, progress)
-    run.results = run_checks(plan, run.record, run.metrics)
-    if report_root is None:
+    finally:
+        if stream is not None:
+            stream.close()
+    check_and_measure(run, setup, progress)
+    if folder is None:
         run.report_error = "not written (--no-report)"
     else:
-        _write_report(run, report_root, pdf)
+        _write_report(run, report_root, pdf, folder)
+        if run.report is not None:
+            runfolder.finished(folder, run.record)
         try:  # the CAN log was moved into the run folder: drop the emptied staging folder
             (report_root / "can-logs").rmdir()
         except OSError:
             pass
     return run
+
+
+def check_and_measure(run: PlanRun, setup: Any, progress: ProgressFn | None = None) -> None:
+    """The metrics (with the no-preview baseline when the plan asks) and checks of a run."""
+    from edtest.metrics.core import compute_metrics
+
+    plan = run.plan
+    run.metrics = compute_metrics(run.record, **_segment_weighting(setup.cycle,
+                                                                   plan.cycle.vehicle_class))
+    if plan.control.compare_without_preview and not run.record.stop.aborted:
+        _baseline_without_preview(run, setup, progress)
+    run.results = run_checks(plan, run.record, run.metrics)
 
 
 def _baseline_without_preview(run: PlanRun, setup: Any, progress: ProgressFn | None) -> None:
@@ -176,12 +198,14 @@ def _segment_weighting(cycle: str, vehicle_class: str | None) -> dict[str, Any]:
     return {"segments": segments, "segment_weights": segment_weights(builtin.name, vehicle_class)}
 
 
-def _write_report(run: PlanRun, report_root: Path, pdf: bool) -> None:
+def _write_report(run: PlanRun, report_root: Path, pdf: bool, folder: Path | None = None) -> None:
     from edtest.report import write_run_folder
 
     try:
         run.report = write_run_folder(run.record, run.metrics, run.results, plan_path=run.plan.path,
-                                      plan_text=run.plan.text, out_root=report_root, pdf=pdf)
+                                      plan_text=run.plan.text,
+                                      out_root=report_root if folder is None else folder.parent,
+                                      name=None if folder is None else folder.name, pdf=pdf)
     except Exception as error:  # noqa: BLE001 - a report failure is shown, never hidden
         run.report_error = f"NOT WRITTEN: {type(error).__name__}: {error}"
         run.report_failed = True

@@ -148,6 +148,15 @@ class Bench(ABC):
         """Backend-specific results the run keeps in ``RunRecord.extras`` (default: none)."""
         return {}
 
+    def snapshot(self) -> dict[str, Any] | None:
+        """The bench's own state to resume a run from (None: a physical bench, which restarts
+        from rest; the run journal keeps what :meth:`restore` takes)."""
+        return None
+
+    def restore(self, state: dict[str, Any] | None) -> bool:
+        """Put the bench back into a :meth:`snapshot`; False when it has no such state."""
+        return False
+
     def safe_stop(self, reason: str) -> None:
         """Bring the bench to its safe state: zero torque, dyno ramp-down, battery sim safe."""
 

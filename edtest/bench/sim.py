@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import hashlib
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numba
 import numpy as np
@@ -161,6 +161,18 @@ class SimBench(Bench):
             control.state, control.meas, control.cmd, out, self.model, self.state, u_cmd,
             u_meas, self.dt_s)
         return int(steps), int(code)
+
+    def snapshot(self) -> dict[str, Any]:
+        """The plant's state arrays (integrators, delay lines): a resumed run continues exactly."""
+        return {name: arr.copy() for name, arr in zip(self.state._fields, self.state)}
+
+    def restore(self, state: dict[str, Any] | None) -> bool:
+        """Load a :meth:`snapshot` into the plant (same plan: same array shapes)."""
+        if not state:
+            return False
+        for name, arr in zip(self.state._fields, self.state):
+            arr[...] = np.asarray(state[name], dtype=np.float64).reshape(arr.shape)
+        return True
 
     def safe_stop(self, reason: str) -> None:
         """Disable the EDS and the dyno (one tick with enable 0); keep the reason."""

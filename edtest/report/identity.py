@@ -15,7 +15,7 @@ from typing import Any
 
 import edtest
 from edtest.checks.result import CheckResult
-from edtest.run.record import STOP_TEXT, RunRecord
+from edtest.run.record import STOP_TEXT, RunRecord, StopCode
 
 
 @dataclass(frozen=True)
@@ -99,8 +99,15 @@ def overall_verdict(record: RunRecord, results: list[CheckResult]) -> str:
     return "PASS"
 
 
+#: The note on the paper's own end criterion, printed under a SOC-threshold stop.
+SOC_NOTE = ("SOC threshold: the paper's end criterion, not a standard one; range and "
+            "consumption tests (e.g. GB/T 18386, SAE J1634) end when the vehicle can no longer "
+            "follow the trace within its tolerance")
+
+
 def stop_info(record: RunRecord) -> dict[str, Any]:
-    """The stop reason: code name, text, the one-line message, time and cycle, aborted flag."""
+    """The stop reason: code name, text, the one-line message, time and cycle, aborted flag,
+    and ``notes`` (an interrupted-and-resumed run, the SOC criterion being non-standard)."""
     stop = record.stop
     text = STOP_TEXT.get(stop.code, stop.code.name)
     message = (stop.message or "").strip()
@@ -115,6 +122,8 @@ def stop_info(record: RunRecord) -> dict[str, Any]:
         "cycle_index": int(stop.cycle_index),
         "cycle_number": int(stop.cycle_index) + 1,
         "aborted": bool(stop.aborted),
+        "notes": [str(n) for n in record.meta.get("stop_notes", [])]
+        + ([SOC_NOTE] if stop.code == StopCode.SOC_THRESHOLD else []),
     }
 
 

@@ -16,7 +16,7 @@ import math
 import mmap
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Protocol
 
 import numpy as np
 
@@ -39,6 +39,16 @@ CHUNK_WALL_S = 0.25
 
 #: progress(cycle_index, soc, elapsed_s, eta_s): called between chunks; eta_s may be NaN.
 Progress = Callable[[int, float, float, float], None]
+
+
+class LoopSink(Protocol):
+    """Where the loop hands its rows as it goes (``edtest.run.recorder.StreamSink``)."""
+
+    def rows(self, rows: np.ndarray) -> None:
+        """Rows just recorded (a view; copy what you keep)."""
+
+    def cycle_end(self, next_cycle: int, control: ControlSystem) -> None:
+        """A cycle was driven to its end; ``next_cycle`` is the index of the next one."""
 
 
 def _alloc_rows(n_rows: int, *, populate_pages: bool = True) -> np.ndarray:
@@ -156,7 +166,8 @@ def initial_recording(n_cycle: int, termination: Termination) -> Recording:
 def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, lookahead: int,
                  termination: Termination, *, chunk_steps: int,
                  progress: Progress | None = None,
-                 recording: Recording | None = None) -> LoopResult:
+                 recording: Recording | None = None, sink: LoopSink | None = None,
+                 first_cycle: int = 0) -> LoopResult:
     """Repeat one cycle's demand block on ``bench`` until a stop.
 
     Parameters
@@ -179,7 +190,13 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
     progress
         Called between chunks as ``progress(cycle_index, soc, elapsed_s, eta_s)``.
     recording
-        Where the rows go (see :func:`initial_recording`); a new one when not given.
+        Where the rows go (see :func:`initial_recording`); a new one when not given. A resumed
+        run's recording holds the rows up to ``first_cycle`` already.
+    sink
+        Also given every row as it is recorded, and told of each cycle's end (the stream to the
+        run folder, :mod:`edtest.run.recorder`).
+    first_cycle
+        Index of the first cycle to drive (a resumed run: the cycle after the last completed).
     """
     n_cycle = int(cycle_block.shape[0])
     reps = 1 + (lookahead + n_cycle - 1) // n_cycle
@@ -189,7 +206,8 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
     rec = recording if recording is not None else initial_recording(n_cycle, termination)
     t0 = time.perf_counter()
     step0 = control.step
-    cycle = 0
+    n0 = streamed = rec.n
+    cycle = first_cycle
     code = 0
     k0 = 0
     chunk = max(1, chunk_steps)
@@ -212,6 +230,9 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
                     steps, code = control.step - before, int(StopCode.ERROR)
                     message = f"{STOP_TEXT[StopCode.ERROR]}: {error}"
                 rec.commit(steps)
+                if sink is not None:
+                    sink.rows(out[:steps])
+                    streamed = rec.n
                 k0 += steps
                 wall_per_step = (time.perf_counter() - t_chunk) / max(steps, 1)
                 if wall_per_step * chunk < CHUNK_WALL_S:  # a fast bench: longer chunks
@@ -226,15 +247,19 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
                 stop_limit = float(control.state[CS_STOP_LIMIT])
                 break
             cycle += 1
+            if sink is not None:
+                sink.cycle_end(cycle, control)
             if termination.max_cycles is not None and cycle >= termination.max_cycles:
                 code = int(StopCode.MAX_CYCLES)
                 break
             faster_than_real_time = wall_per_step < 0.1 * dt  # measured: the bench waits on no one
-            _size_for_rest(rec, n_cycle, cycle, soc0, control.soc, termination,
+            _size_for_rest(rec, n_cycle, cycle - first_cycle, soc0, control.soc, termination,
                            populate_pages=faster_than_real_time)
     except KeyboardInterrupt:
         code = int(StopCode.INTERRUPTED)
-        rec.n = min(control.step - step0, rec.capacity)  # every row written counted a step
+        rec.n = min(n0 + control.step - step0, rec.capacity)  # every row written counted a step
+        if sink is not None and rec.n > streamed:
+            sink.rows(rec.data()[streamed:])
     stop_time = max(control.step - 1, 0) * dt
     if int(control.state[CS_STOP_CODE]) == code and code != 0 and not message:
         message = stop_message(code, stop_value, stop_limit, stop_time)

@@ -36,6 +36,7 @@ class StopCode(enum.IntEnum):
     CHECKSUM = 23  # a frame with a bad checksum
     INTERRUPTED = 30  # Ctrl-C
     ERROR = 31  # an unexpected error in the loop
+    INCOMPLETE = 32  # the run folder has no stop entry: the process was killed (or power lost)
 
     @property
     def completed(self) -> bool:
@@ -60,6 +61,7 @@ STOP_TEXT: dict[StopCode, str] = {
     StopCode.CHECKSUM: "bad checksum",
     StopCode.INTERRUPTED: "interrupted by the operator (Ctrl-C)",
     StopCode.ERROR: "error in the run loop",
+    StopCode.INCOMPLETE: "INCOMPLETE: the run ended without a stop (process killed or power lost)",
 }
 
 

@@ -39,6 +39,8 @@ from edtest.cycles import load_cycle
 from edtest.params import TestSetup, Termination
 from edtest.run.loop import Progress, drive_cycles, initial_recording
 from edtest.run.record import RunRecord, StopCode, StopReason
+from edtest.run.recorder import ResumePoint, StreamSink
+from edtest.run.stream import RunStream
 from edtest.signals import COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM, COL_TIME_S, N_CHANNELS
 from edtest.vehicle import compute_demand, vehicle_speed_kmh
 
@@ -135,7 +137,8 @@ def _with_bench_fault(stop: StopReason, extras: dict[str, Any]) -> StopReason:
 
 
 def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = None,
-             progress: Progress | None = None, chunk_s: float = 10.0) -> RunRecord:
+             progress: Progress | None = None, chunk_s: float = 10.0,
+             stream: RunStream | None = None, resume: ResumePoint | None = None) -> RunRecord:
     """Run a whole test on a bench and return its record.
 
     Parameters
@@ -149,7 +152,14 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
     progress
         ``progress(cycle_index, soc, elapsed_s, eta_s)``, called between chunks.
     chunk_s
-        Simulated (or real) time per ``run_block`` call, s: the progress and Ctrl-C granularity.
+        Simulated (or real) time per ``run_block`` call, s: the progress and Ctrl-C granularity
+        (at most the stream's flush interval when streaming).
+    stream
+        Stream the rows and the cycle-end states to the run folder as the run goes
+        (:mod:`edtest.run.stream`); the caller closes it.
+    resume
+        Continue an interrupted run from its last completed cycle (:mod:`edtest.run.recorder`):
+        the rows so far, the control and bench state; the torque step is not run again.
     """
     started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     cycle = load_cycle(setup.cycle, speed_unit=setup.cycle_speed_unit)
@@ -158,22 +168,6 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
     block = demand_block(demand)
     extras: dict[str, Any] = {}
     control = make_control(setup)
-    stop_early: StopReason | None = None
-    if setup.torque_step is not None:
-        extras["torque_step"], stop_early = run_torque_step(setup, bench)
-    if stop_early is None:
-        recording = initial_recording(block.shape[0], setup.termination)  # before the first step
-        _first_measurement(bench, control)
-        chunk = max(1, int(round(chunk_s / setup.control.dt_s)))
-        result = drive_cycles(bench, control, block, _lookahead_rows(setup), setup.termination,
-                              chunk_steps=chunk, progress=progress, recording=recording)
-        data, stop, done, wall = result.data, result.stop, result.cycles_completed, result.wall_s
-    else:
-        data, stop, done, wall = np.zeros((0, N_CHANNELS)), stop_early, 0, 0.0
-    if stop.aborted:
-        bench.safe_stop(stop.message)
-    extras.update(bench.extras())
-    stop = _with_bench_fault(stop, extras)
     identity = getattr(bench, "identity", None)
     record_meta: dict[str, Any] = {
         "edtest_version": edtest.__version__,
@@ -184,11 +178,48 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
         "cycle_sha256": cycle.sha256,
         "cycle_duration_s": block.shape[0] * setup.control.dt_s,
         "started_utc": started,
-        "wall_s": wall,
+        "wall_s": math.nan,
         "controller": setup.control.mode,
         "regen_rule": demand.regen_rule,
     }
     record_meta.update(meta or {})
+    if stream is not None and resume is None:
+        stream.note({"kind": "meta", "meta": record_meta})
+    stop_early: StopReason | None = None
+    if resume is not None:
+        if resume.torque_step is not None:
+            extras["torque_step"] = resume.torque_step
+    elif setup.torque_step is not None:
+        extras["torque_step"], stop_early = run_torque_step(setup, bench)
+        if stream is not None:
+            stream.note({"kind": "torque_step", "extras": extras["torque_step"]})
+    if stop_early is None:
+        recording = initial_recording(block.shape[0], setup.termination)  # before the first step
+        if resume is not None:
+            recording.ensure(resume.rows.shape[0] + block.shape[0], populate_pages=True)
+            recording.reserve(resume.rows.shape[0])[:] = resume.rows
+            recording.commit(resume.rows.shape[0])
+        if resume is None or not resume.restore(control, bench):
+            _first_measurement(bench, control)
+        if stream is not None:
+            chunk_s = min(chunk_s, stream.flush_s)
+        chunk = max(1, int(round(chunk_s / setup.control.dt_s)))
+        result = drive_cycles(bench, control, block, _lookahead_rows(setup), setup.termination,
+                              chunk_steps=chunk, progress=progress, recording=recording,
+                              sink=None if stream is None else StreamSink(stream, bench),
+                              first_cycle=0 if resume is None else resume.next_cycle)
+        data, stop, done, wall = result.data, result.stop, result.cycles_completed, result.wall_s
+    else:
+        data, stop, done, wall = np.zeros((0, N_CHANNELS)), stop_early, 0, 0.0
+    if stop.aborted:
+        bench.safe_stop(stop.message)
+    extras.update(bench.extras())
+    stop = _with_bench_fault(stop, extras)
+    if stream is not None:
+        stream.note({"kind": "end", "code": stop.code.name, "message": stop.message,
+                     "time_s": stop.time_s, "cycle_index": stop.cycle_index,
+                     "cycles_completed": done, "wall_s": wall})
+    record_meta["wall_s"] = wall
     return RunRecord(setup=setup, data=data, dt_s=setup.control.dt_s, stop=stop,
                      cycles_completed=done, meta=record_meta, extras=extras)
 

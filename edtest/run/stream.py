@@ -1,0 +1,203 @@
+"""The run's recording streamed to its folder while it runs, readable after a crash.
+
+A :class:`RunStream` takes the rows of each chunk the run loop recorded and writes them, in a
+worker thread, as one Arrow IPC record batch (zstd) appended to ``recording.<k>.arrows`` in the
+run folder (``k`` counts the sessions of a run: 0, then one more per ``edtest resume``). A batch
+is complete on disk or not at all to a reader: a file cut off mid-write (SIGKILL, power cut)
+reads back up to its last whole batch (:func:`read_recording`). The file is fsynced at least
+every ``flush_s`` of bench time, and before each journal entry that names rows as recorded.
+
+Beside it, ``journal.jsonl`` (:mod:`edtest.run.journal`) holds one JSON object per line: the
+run's identity at the start, the state at the end of every cycle (to resume from), the stop.
+
+Nothing the control loop does waits on the disk: :meth:`RunStream.rows` copies the rows into a
+queue (a memcpy) and returns; conversion, compression, write and fsync happen in the worker.
+The queue is bounded (:data:`QUEUE_CHUNKS`), so a bench far faster than the disk (the simulated
+bench) waits for the writer instead of holding an unbounded backlog in memory.
+
+Storage types (:func:`stream_dtypes`): the time base, the cycle time and the battery model's SOC
+in float64; every other channel in float32 (relative resolution 6e-8, below any bench sensor's),
+or float64 with ``full_precision``.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import threading
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from edtest.run import journal as jr
+from edtest.signals import CHANNELS, N_CHANNELS
+
+#: Default flush and fsync interval, s of bench time.
+FLUSH_S = 5.0
+
+#: Chunks the writer may have queued before ``rows`` waits for it.
+QUEUE_CHUNKS = 8
+
+#: Channels always stored in float64 (time bases and the model state the results hinge on).
+FLOAT64_CHANNELS = ("time_s", "cycle_time_s", "soc")
+
+SEGMENT_GLOB = "recording.*.arrows"
+
+
+def stream_dtypes(full_precision: bool = False) -> list[np.dtype]:
+    """Storage type per channel (see the module docstring)."""
+    return [np.dtype(np.float64) if full_precision or ch.name in FLOAT64_CHANNELS
+            else np.dtype(np.float32) for ch in CHANNELS]
+
+
+def _schema(dtypes: list[np.dtype]) -> Any:
+    import pyarrow as pa
+
+    return pa.schema([pa.field(ch.name, pa.from_numpy_dtype(dt), nullable=False,
+                               metadata={"unit": ch.unit}) for ch, dt in zip(CHANNELS, dtypes)])
+
+
+def segment_path(folder: Path, index: int) -> Path:
+    """``recording.<index>.arrows`` in ``folder``."""
+    return Path(folder) / f"recording.{index}.arrows"
+
+
+class RunStream:
+    """Streams a run's rows and journal entries to its folder (one worker thread).
+
+    Parameters
+    ----------
+    folder
+        The run folder (exists).
+    dt_s
+        Control step, s.
+    first_row
+        Row index of this segment's first row (0, or where a resumed run continues).
+    flush_s
+        fsync at least every this much bench time, s.
+    full_precision
+        Store every channel in float64.
+    """
+
+    def __init__(self, folder: Path, dt_s: float, *, first_row: int = 0, flush_s: float = FLUSH_S,
+                 full_precision: bool = False) -> None:
+        self.folder = Path(folder)
+        self.dt_s = dt_s
+        self.flush_s = flush_s
+        self.dtypes = stream_dtypes(full_precision)
+        self.index = len(list(self.folder.glob(SEGMENT_GLOB)))
+        self.path = segment_path(self.folder, self.index)
+        self.rows_written = first_row  # rows on disk (all segments), as the worker counts them
+        self.error: BaseException | None = None
+        self._queue: queue.Queue[tuple[str, Any]] = queue.Queue(maxsize=QUEUE_CHUNKS)
+        self._journal = jr.Journal(self.folder)
+        self._journal.append({"kind": "segment", "file": self.path.name, "first_row": first_row,
+                              "full_precision": full_precision})
+        self._thread = threading.Thread(target=self._work, name="edtest-stream", daemon=True)
+        self._thread.start()
+
+    # --- called from the run loop --------------------------------------------------------------
+    def rows(self, rows: np.ndarray) -> None:
+        """Queue rows (float[n, N_CHANNELS]) for writing; a copy is taken, nothing waits on disk."""
+        if len(rows):
+            self._queue.put(("rows", np.array(rows, dtype=np.float64, copy=True)))
+
+    def note(self, entry: dict[str, Any]) -> None:
+        """Queue a journal entry (its values taken now); it is written once every row queued
+        before it is on disk."""
+        self._queue.put(("note", jr.plain(entry)))
+
+    def close(self) -> None:
+        """Write what is queued, fsync, stop the worker; raise what the worker raised, if any."""
+        self._queue.put(("close", None))
+        self._thread.join()
+        self._journal.close()
+        if self.error is not None:
+            raise self.error
+
+    # --- the worker ----------------------------------------------------------------------------
+    def _work(self) -> None:
+        import pyarrow as pa
+
+        schema = _schema(self.dtypes)
+        options = pa.ipc.IpcWriteOptions(compression="zstd")
+        unsynced_s = 0.0
+        with open(self.path, "wb") as f:
+            writer = pa.ipc.new_stream(f, schema, options=options)
+            while True:
+                kind, item = self._queue.get()
+                try:
+                    if kind == "rows" and self.error is None:
+                        arrays = [pa.array(np.ascontiguousarray(item[:, i], dtype=dt))
+                                  for i, dt in enumerate(self.dtypes)]
+                        writer.write_batch(pa.record_batch(arrays, schema=schema))
+                        self.rows_written += len(item)
+                        unsynced_s += len(item) * self.dt_s
+                        if unsynced_s >= self.flush_s:
+                            _sync(f)
+                            unsynced_s = 0.0
+                    elif kind == "note":
+                        _sync(f)
+                        unsynced_s = 0.0
+                        self._journal.append({**item, "rows": self.rows_written})
+                    elif kind == "close":
+                        writer.close()
+                        _sync(f)
+                        return
+                except BaseException as error:  # noqa: BLE001 - kept for close(); the run goes on
+                    self.error = error
+
+
+def _sync(f: Any) -> None:
+    f.flush()
+    os.fsync(f.fileno())
+
+
+def read_segment(path: Path) -> tuple[np.ndarray, bool]:
+    """The rows of one segment as float64[n, N_CHANNELS], and whether it was read to its end
+    (False: cut off mid-batch, e.g. by a SIGKILL; the whole batches before the cut are kept)."""
+    import pyarrow as pa
+
+    parts: list[np.ndarray] = []
+    complete = True
+    try:
+        with pa.OSFile(str(path), "rb") as f:
+            reader = pa.ipc.open_stream(f)
+            while True:
+                try:
+                    batch = reader.read_next_batch()
+                except StopIteration:
+                    break
+                block = np.empty((batch.num_rows, N_CHANNELS), dtype=np.float64)
+                for i in range(N_CHANNELS):
+                    block[:, i] = batch.column(i).to_numpy()
+                parts.append(block)
+    except (pa.ArrowInvalid, OSError, EOFError):
+        complete = False
+    data = np.concatenate(parts) if parts else np.zeros((0, N_CHANNELS), dtype=np.float64)
+    return data, complete
+
+
+def read_recording(folder: Path, entries: list[dict[str, Any]] | None = None
+                   ) -> tuple[np.ndarray, bool]:
+    """Every recorded row of a run folder's segments, in order, and whether all read whole.
+
+    A resumed run's segment starts at the row its ``segment`` journal entry names: rows of the
+    earlier segment from there on (driven after the last completed cycle, then discarded) are
+    dropped.
+    """
+    entries = jr.read_journal(folder) if entries is None else entries
+    data = np.zeros((0, N_CHANNELS), dtype=np.float64)
+    complete = True
+    for entry in entries:
+        if entry.get("kind") != "segment":
+            continue
+        path = Path(folder) / entry["file"]
+        if not path.is_file():
+            complete = False
+            continue
+        rows, whole = read_segment(path)
+        complete = complete and whole
+        data = np.concatenate([data[: int(entry["first_row"])], rows])
+    return data, complete

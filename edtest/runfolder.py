@@ -1,0 +1,264 @@
+"""A run folder's life: streamed while the run goes, reported from disk, resumed after a stop.
+
+``start`` creates the folder of a plan run before its first step and opens the stream
+(:mod:`edtest.run.stream`) and the journal (:mod:`edtest.run.journal`) in it; ``finished`` drops
+the streamed segments once a normally ended run's final data files are written (they hold the
+same rows). ``record_from_folder`` rebuilds the :class:`~edtest.run.record.RunRecord` of any run
+folder (complete, stopped, or killed mid-run) from the journal and the recording;
+``report_folder`` (``edtest report RUN_DIR``) checks and reports it; ``resume_folder``
+(``edtest resume RUN_DIR``) continues an interrupted run from its last completed cycle.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from edtest.errors import EdtestError, InputError
+from edtest.run import journal as jr
+from edtest.run.record import STOP_TEXT, RunRecord, StopCode, StopReason
+from edtest.run.stream import SEGMENT_GLOB, FLUSH_S, RunStream, read_recording
+
+def _utc(unix_s: float) -> str:
+    return datetime.fromtimestamp(unix_s, timezone.utc).isoformat(timespec="seconds")
+
+
+def start(plan: Any, system: str | None, bench: Any, report_root: Path, *,
+          flush_s: float = FLUSH_S, full_precision: bool = False) -> tuple[Path, RunStream]:
+    """Create the run folder, journal the run's identity, open the stream.
+
+    Parameters
+    ----------
+    plan, system
+        The loaded plan and the drive system (comparison plans) being run.
+    bench
+        The :class:`~edtest.session.BenchOptions`.
+    report_root
+        Parent folder of the run folder.
+    """
+    from edtest.report.folder import make_folder
+
+    meta = plan.meta(system)
+    meta["started_utc"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    folder = make_folder(Path(report_root), meta["plan_name"], meta, None)
+    jr.append_entry(folder, {
+        "kind": "start", "plan_path": str(Path(plan.path).resolve()),
+        "plan_sha256": plan.sha256, "plan_text": plan.text, "system": system,
+        "bench": {"spec": bench.spec, "profile": None if bench.profile is None
+                  else str(Path(bench.profile).resolve()), "realtime": bench.realtime},
+        "dt_s": plan.to_setup(system).control.dt_s, "started_unix": time.time(),
+        "flush_s": flush_s, "full_precision": full_precision,
+    })
+    stream = RunStream(folder, plan.to_setup(system).control.dt_s, flush_s=flush_s,
+                       full_precision=full_precision)
+    return folder, stream
+
+
+def finished(folder: Path, record: RunRecord) -> None:
+    """After the final data files are written: drop the streamed segments of a run that ended
+    normally (``signals.parquet`` holds the same rows); a stopped run keeps them (resumable)."""
+    if record.stop.code.completed and (folder / "signals.parquet").is_file():
+        for path in folder.glob(SEGMENT_GLOB):
+            path.unlink()
+
+
+def _read_parquet(path: Path) -> np.ndarray:
+    import pyarrow.parquet as pq
+
+    from edtest.signals import CHANNEL_NAMES
+
+    table = pq.read_table(path, columns=list(CHANNEL_NAMES))
+    data = np.empty((table.num_rows, len(CHANNEL_NAMES)), dtype=np.float64)
+    for i, name in enumerate(CHANNEL_NAMES):
+        data[:, i] = table.column(name).to_numpy()
+    return data
+
+
+def _start_entry(folder: Path, entries: list[dict[str, Any]]) -> dict[str, Any]:
+    head = jr.last(entries, "start")
+    if head is None:
+        raise InputError(f"{folder}: not a run folder of a streamed run (no '{jr.JOURNAL}' with "
+                         "a start entry)")
+    return head
+
+
+def load_run_plan(folder: Path, head: dict[str, Any]) -> Any:
+    """The plan of a run folder, loaded from where it was run and matched to its SHA-256."""
+    from edtest.plan import load_plan
+
+    path = Path(head["plan_path"])
+    if not path.is_file():
+        raise InputError(f"{folder}: the run's plan {path} is not there any more")
+    plan = load_plan(path)
+    if plan.sha256 != head["plan_sha256"]:
+        raise InputError(f"{path}: the plan changed since the run (SHA-256 {plan.sha256[:12]}, "
+                         f"the run's {head['plan_sha256'][:12]}); its run as recorded is "
+                         f"{folder / 'plan.yaml'}")
+    return plan
+
+
+def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
+    """The plan and the run record of a run folder, whatever state the run ended in.
+
+    A folder without a stop entry (the process was killed, the power lost) gives a record with
+    stop :attr:`StopCode.INCOMPLETE`, holding every row up to the last whole batch on disk.
+    """
+    folder = Path(folder)
+    entries = jr.read_journal(folder)
+    head = _start_entry(folder, entries)
+    plan = load_run_plan(folder, head)
+    setup = plan.to_setup(head.get("system"))
+    dt = float(head["dt_s"])
+    segments = list(folder.glob(SEGMENT_GLOB))
+    if segments:
+        data, whole = read_recording(folder, entries)
+    elif (folder / "signals.parquet").is_file():
+        data, whole = _read_parquet(folder / "signals.parquet"), True
+    else:
+        raise InputError(f"{folder}: no recording (neither {SEGMENT_GLOB} nor signals.parquet)")
+    meta_entry = jr.last(entries, "meta")
+    meta = dict(meta_entry["meta"]) if meta_entry else plan.meta(head.get("system"))
+    end = jr.last(entries, "end")
+    resumes = [e for e in entries if e.get("kind") == "resume"]
+    ends_after_resume = end is not None and (not resumes or
+                                             entries.index(end) > entries.index(resumes[-1]))
+    cycles = [e for e in entries if e.get("kind") == "cycle"]
+    if ends_after_resume:
+        assert end is not None
+        stop = StopReason(StopCode[end["code"]], end["message"], float(end["time_s"]),
+                          int(end["cycle_index"]))
+        done = int(end["cycles_completed"])
+        meta["wall_s"] = float(end.get("wall_s", math.nan))
+    else:
+        t_end = data.shape[0] * dt
+        cycle = int(data[-1, 1]) if data.shape[0] else 0
+        missing = "" if whole else "; the last batch was cut off mid-write and is left out"
+        stop = StopReason(StopCode.INCOMPLETE,
+                          f"{STOP_TEXT[StopCode.INCOMPLETE]}: recorded up to t = {t_end:.2f} s "
+                          f"({data.shape[0]} rows, to the last flush); nothing after that is "
+                          f"known{missing}", t_end, cycle)
+        done = int(cycles[-1]["cycle_index"]) if cycles else 0
+    meta["stop_notes"] = _stop_notes(stop, resumes)
+    extras: dict[str, Any] = {}
+    ts = jr.last(entries, "torque_step")
+    if ts is not None:
+        extras["torque_step"] = {k: np.asarray(v) if isinstance(v, list) else v
+                                 for k, v in ts["extras"].items()}
+    if not ends_after_resume:
+        extras["incomplete"] = {"rows": int(data.shape[0]), "last_batch_whole": whole}
+    return plan, RunRecord(setup=setup, data=data, dt_s=dt, stop=stop, cycles_completed=done,
+                           meta=meta, extras=extras)
+
+
+def _stop_notes(stop: StopReason, resumes: list[dict[str, Any]]) -> list[str]:
+    notes = []
+    for r in resumes:
+        notes.append(
+            f"Interrupted and resumed: the run stopped at {_utc(r['interrupted_unix'])} and was "
+            f"resumed at {_utc(r['resumed_unix'])} ({(r['resumed_unix'] - r['interrupted_unix']) / 60:.1f} "
+            f"min later) from the end of cycle {r['from_cycle']} (t = {r['from_time_s']:.2f} s, "
+            f"SOC {100 * r['from_soc']:.2f} %); {r['discarded_s']:.2f} s driven after that were "
+            "discarded. NON-STANDARD: a test standard that allows no interruption does not "
+            "accept this run.")
+    return notes
+
+
+def report_folder(folder: Path, *, pdf: bool = True) -> tuple[Path, RunRecord, list[Any]]:
+    """``edtest report RUN_DIR``: metrics, checks, report and summary.json of a run folder."""
+    from edtest.checks.registry import run_checks
+    from edtest.metrics.core import compute_metrics
+    from edtest.report import write_run_folder
+    from edtest.session import _segment_weighting
+
+    folder = Path(folder)
+    plan, record = record_from_folder(folder)
+    head = _start_entry(folder, jr.read_journal(folder))
+    metrics = compute_metrics(record, **_segment_weighting(record.setup.cycle,
+                                                           plan.cycle.vehicle_class))
+    results = run_checks(plan, record, metrics)
+    write_run_folder(record, metrics, results, plan_path=plan.path, plan_text=head["plan_text"],
+                     out_root=folder.parent, name=folder.name, pdf=pdf)
+    finished(folder, record)
+    return folder, record, results
+
+
+def resume_folder(folder: Path, *, bench_spec: str | None = None, pdf: bool = True,
+                  progress: Any = None) -> Any:
+    """``edtest resume RUN_DIR``: continue an interrupted run from its last completed cycle.
+
+    The plan must be the one run (same SHA-256) and the bench the same (``bench_spec``, if
+    given, must equal the run's). The resumed rows append to the folder's recording (a new
+    segment), the journal gets a ``resume`` entry, and the report is written into the folder.
+
+    Returns
+    -------
+    edtest.session.PlanRun
+    """
+    from edtest.run.recorder import resume_point
+    from edtest.session import BenchOptions, PlanRun, _write_report, check_and_measure, run_on_bench
+
+    folder = Path(folder)
+    entries = jr.read_journal(folder)
+    head = _start_entry(folder, entries)
+    b = head["bench"]
+    if bench_spec is not None and bench_spec != b["spec"]:
+        raise InputError(f"{folder}: the run was on bench '{b['spec']}', not '{bench_spec}': a "
+                         "run resumes on its own bench only")
+    end = jr.last(entries, "end")
+    if end is not None and StopCode[end["code"]].completed and \
+            entries.index(end) > max((i for i, e in enumerate(entries) if e.get("kind") == "resume"),
+                                     default=-1):
+        raise EdtestError(f"{folder}: the run ended normally ({end['message']}): nothing to resume")
+    plan = load_run_plan(folder, head)
+    system = head.get("system")
+    point = resume_point(folder, entries)
+    bench = BenchOptions(b["spec"], None if b["profile"] is None else Path(b["profile"]),
+                         b["realtime"])
+    meta_entry = jr.last(entries, "meta")
+    meta = dict(meta_entry["meta"]) if meta_entry else plan.meta(system)
+    rows_total = max(int(entries[-1].get("rows", 0)), max(
+        (int(e.get("rows", 0)) for e in entries), default=0))
+    recorded, _ = read_recording(folder, entries)
+    dt = float(head["dt_s"])
+    stream = RunStream(folder, dt, first_row=point.rows.shape[0],
+                       flush_s=float(head.get("flush_s", FLUSH_S)),
+                       full_precision=bool(head.get("full_precision", False)))
+    stream.note({"kind": "resume", "from_cycle": point.next_cycle,
+                 "from_time_s": float(point.cycle["time_s"]), "from_soc": float(point.cycle["soc"]),
+                 "interrupted_unix": _last_write_unix(folder), "resumed_unix": time.time(),
+                 "discarded_s": max(recorded.shape[0], rows_total) * dt - point.rows.shape[0] * dt})
+    run = PlanRun(plan, system, bench)
+    setup = plan.to_setup(system)
+    try:
+        run.record = run_on_bench(bench, setup, meta=meta, progress=progress, stream=stream,
+                                  resume=point)
+    except Exception as error:  # noqa: BLE001 - the folder keeps what was recorded
+        run.error = error
+        stream.close()
+        return run
+    stream.close()
+    _, record = record_from_folder(folder)  # the resumed run as its folder now holds it
+    record.extras.update({k: v for k, v in run.record.extras.items() if k != "incomplete"})
+    run.record = record
+    check_and_measure(run, setup)
+    _write_report(run, folder.parent, pdf, folder)
+    if run.report is not None:
+        finished(folder, run.record)
+    return run
+
+
+def _last_write_unix(folder: Path) -> float:
+    """When the interrupted session last wrote to the folder (its journal or recording), s."""
+    paths = [folder / jr.JOURNAL, *folder.glob(SEGMENT_GLOB)]
+    return max(p.stat().st_mtime for p in paths if p.exists())
+
+
+def remove_unstarted(folder: Path) -> None:
+    """Remove a run folder whose bench never opened (nothing recorded in it)."""
+    shutil.rmtree(folder, ignore_errors=True)
