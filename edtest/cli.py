@@ -7,6 +7,7 @@ Subcommands, each a thin adapter onto the stage that does the work::
     edtest plan validate testplans/ccbc_bus.yaml
     edtest plan schema
     edtest cycles            (the built-in cycle library with its statistics)
+    edtest plans             (the shipped test plans)
     edtest report RUN_DIR    (report any run folder: complete, stopped or killed mid-run)
     edtest resume RUN_DIR    (continue an interrupted run from its last completed cycle)
 
@@ -53,8 +54,13 @@ def _run(args: argparse.Namespace) -> int:
 
     bench = BenchOptions(args.bench, None if args.bench_profile is None else Path(args.bench_profile),
                          True if args.realtime else None)
-    outcome = run_plan_file(Path(args.plan), bench=bench, report_dir=Path(args.report_dir),
-                            pdf=not args.no_pdf, progress_stream=sys.stderr)
+    from edtest.run.stream import StreamOptions
+
+    from edtest.shipped import resolve_plan_path
+
+    outcome = run_plan_file(resolve_plan_path(args.plan), bench=bench, report_dir=Path(args.report_dir),
+                            pdf=not args.no_pdf, progress_stream=sys.stderr,
+                            recording=StreamOptions(args.flush_s, args.full_precision))
     print(outcome.summary_text())
     return EXIT_OK if outcome.passed else EXIT_FAILED
 
@@ -103,6 +109,26 @@ def _resume(args: argparse.Namespace) -> int:
     return EXIT_OK if outcome.passed else EXIT_FAILED
 
 
+def _plans(args: argparse.Namespace) -> int:
+    from edtest.plan import load_plan
+    from edtest.shipped import shipped_plans
+
+    plans = shipped_plans()
+    print(f"{'plan':22s} {'title'}")
+    for path in plans:
+        print(f"{path.name:22s} {load_plan(path).title}")
+    if plans:
+        print(f"(in {plans[0].parent}; run one: pytest --testplan {plans[0].name} --bench sim)")
+    return EXIT_OK
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = argparse.ArgumentParser(prog="edtest", description=__doc__.split("\n")[0])
@@ -126,6 +152,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="--bench virtual: pace on the wall clock instead of lock-step")
     p.add_argument("--report-dir", default="reports", help="where the run folder goes")
     p.add_argument("--no-pdf", action="store_true", help="HTML only (faster)")
+    p.add_argument("--flush-s", type=_positive, default=5.0,
+                   help="fsync the streamed recording at least every this much bench time, s "
+                        "(default 5)")
+    p.add_argument("--full-precision", action="store_true",
+                   help="record every channel in float64 (default: float32 where the sensors' "
+                        "resolution allows, time base and SOC in float64)")
     p.set_defaults(func=_run)
 
     p = sub.add_parser("plan", help="validate a plan or print its JSON Schema")
@@ -137,6 +169,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("cycles", help="list the built-in driving cycles with their statistics")
     p.set_defaults(func=_cycles)
+
+    p = sub.add_parser("plans", help="list the shipped test plans")
+    p.set_defaults(func=_plans)
 
     p = sub.add_parser("report", help="write the report of a run folder, complete or not")
     p.add_argument("run_dir", help="the run folder (reports/<plan>-<timestamp>)")

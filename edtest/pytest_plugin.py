@@ -43,6 +43,7 @@ import pytest
 
 from edtest.checks.registry import CheckParams, detail_lines
 from edtest.errors import BenchConnectionError, EdtestError, PlanError
+from edtest.shipped import resolve_plan_path
 from edtest.session import (
     BenchOptions,
     PlanRun,
@@ -81,8 +82,8 @@ def pytest_configure(config: pytest.Config) -> None:
     errors: list[str] = []
     base = Path(config.invocation_params.dir)
     for text in wanted:
-        shown = Path(text)  # as written, so that messages name the file the way the user did
-        path = shown if shown.is_absolute() else base / shown
+        path = resolve_plan_path(text, base)  # a bare name: testplans/<name> (design card)
+        shown = Path(text) if path == base / text else path  # messages name it as the user did
         if not path.is_file():
             errors.append(f"--testplan {text}: file not found ({path})")
             continue

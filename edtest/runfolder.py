@@ -23,14 +23,14 @@ import numpy as np
 from edtest.errors import EdtestError, InputError
 from edtest.run import journal as jr
 from edtest.run.record import STOP_TEXT, RunRecord, StopCode, StopReason
-from edtest.run.stream import SEGMENT_GLOB, FLUSH_S, RunStream, read_recording
+from edtest.run.stream import FLUSH_S, SEGMENT_GLOB, RunStream, StreamOptions, read_recording
 
 def _utc(unix_s: float) -> str:
     return datetime.fromtimestamp(unix_s, timezone.utc).isoformat(timespec="seconds")
 
 
-def start(plan: Any, system: str | None, bench: Any, report_root: Path, *,
-          flush_s: float = FLUSH_S, full_precision: bool = False) -> tuple[Path, RunStream]:
+def start(plan: Any, system: str | None, bench: Any, report_root: Path,
+          options: StreamOptions = StreamOptions()) -> tuple[Path, RunStream]:
     """Create the run folder, journal the run's identity, open the stream.
 
     Parameters
@@ -41,7 +41,10 @@ def start(plan: Any, system: str | None, bench: Any, report_root: Path, *,
         The :class:`~edtest.session.BenchOptions`.
     report_root
         Parent folder of the run folder.
+    options
+        Flush interval and precision of the recording.
     """
+    flush_s, full_precision = options.flush_s, options.full_precision
     from edtest.report.folder import make_folder
 
     meta = plan.meta(system)
@@ -145,6 +148,7 @@ def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
                           f"known{missing}", t_end, cycle)
         done = int(cycles[-1]["cycle_index"]) if cycles else 0
     meta["stop_notes"] = _stop_notes(stop, resumes)
+    meta["full_precision"] = bool(head.get("full_precision", False))
     extras: dict[str, Any] = {}
     ts = jr.last(entries, "torque_step")
     if ts is not None:

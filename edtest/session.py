@@ -93,13 +93,16 @@ def run_on_bench(bench: BenchOptions, setup: Any, *, meta: dict[str, Any],
 
 
 def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_root: Path | None,
-                 pdf: bool = True, progress: ProgressFn | None = None) -> PlanRun:
+                 pdf: bool = True, progress: ProgressFn | None = None,
+                 recording: Any = None) -> PlanRun:
     """Run ``plan`` (drive system ``system`` of a comparison plan) on a bench, check, report.
 
     Parameters
     ----------
     report_root
         Folder under which the run folder is written; ``None``: no report.
+    recording
+        :class:`edtest.run.stream.StreamOptions` (flush interval, precision); None: defaults.
 
     Raises
     ------
@@ -107,12 +110,14 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
         The bench could not be opened (the caller turns it into one line and exit code 4).
     """
     from edtest import runfolder
+    from edtest.run.stream import StreamOptions
 
+    recording = recording or StreamOptions()
     run = PlanRun(plan, system, bench)
     setup = plan.to_setup(system)
     folder = stream = None
     if report_root is not None:  # the run folder first: the run streams its data into it
-        folder, stream = runfolder.start(plan, system, bench, report_root)
+        folder, stream = runfolder.start(plan, system, bench, report_root, recording)
     try:
         run.record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
                                   log_dir=None if report_root is None else report_root / "can-logs",
@@ -128,6 +133,7 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
     finally:
         if stream is not None:
             stream.close()
+    run.record.meta["full_precision"] = recording.full_precision
     check_and_measure(run, setup, progress)
     if folder is None:
         run.report_error = "not written (--no-report)"
@@ -351,7 +357,7 @@ class SessionOutcome:
 
 def run_plan_file(path: Path, *, bench: BenchOptions = BenchOptions(),
                   report_dir: Path | None = Path("reports"), pdf: bool = True,
-                  progress_stream: TextIO = sys.stderr) -> SessionOutcome:
+                  progress_stream: TextIO = sys.stderr, recording: Any = None) -> SessionOutcome:
     """``edtest run PLAN``: every drive system of the plan on the bench, checked and reported."""
     from edtest.plan import load_plan
 
@@ -368,6 +374,7 @@ def run_plan_file(path: Path, *, bench: BenchOptions = BenchOptions(),
                                 plan.to_setup(system), write, tty)
         try:
             runs.append(execute_plan(plan, system, bench=bench, report_root=report_dir,
+                                     recording=recording,
                                      pdf=pdf, progress=progress))
         finally:
             progress.close()

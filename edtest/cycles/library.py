@@ -10,7 +10,6 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-import edtest
 
 #: Environment variable that points the built-in library at another folder.
 CYCLES_DIR_ENV = "EDTEST_CYCLES_DIR"
@@ -88,8 +87,11 @@ def find_builtin(name: str) -> BuiltinCycle | None:
 
 
 def cycles_dir() -> Path:
-    """Folder of the built-in CSVs: ``$EDTEST_CYCLES_DIR`` or ``<repo>/cycles``."""
+    """Folder of the built-in CSVs: ``$EDTEST_CYCLES_DIR``, else ``<repo>/cycles`` or, installed,
+    the package's copy (:func:`edtest.shipped.shipped_dir`)."""
+    from edtest.shipped import shipped_dir
+
     override = os.environ.get(CYCLES_DIR_ENV)
     if override:
         return Path(override).expanduser().resolve()
-    return Path(edtest.__file__).resolve().parent.parent / "cycles"
+    return shipped_dir("cycles")

@@ -9,12 +9,12 @@
   schema metadata ``edtest.units`` (JSON name -> unit) plus the run identity.
 
 Counters and bit fields (``cycle_index``, ``status_bits``) are stored as unsigned integers when
-every value is a whole number in range. Parquet keeps every other channel's float64 samples bit
-for bit. MDF4 keeps the time base in float64 and stores the measured and demanded channels as
-float32 (24-bit mantissa: relative resolution 6e-8, i.e. 0.02 W of 250 kW, 0.0002 N*m of
-2500 N*m; below any bench sensor's resolution, as measurement files commonly store them): this
-halves the asammdf write, the longest step of writing a depletion run's folder (about 5 M
-samples x 20 channels).
+every value is a whole number in range. Both files keep the time base, the cycle time and the
+battery model's SOC in float64 and store the measured and demanded channels as float32 (24-bit
+mantissa: relative resolution 6e-8, i.e. 0.02 W of 250 kW, 0.0002 N*m of 2500 N*m; below any
+bench sensor's resolution, as measurement files commonly store them): half the disk and half
+the write time of float64 (about 5 M samples x 20 channels for a depletion run). A run with
+``--full-precision`` stores every channel in float64, bit for bit (:func:`stored_dtypes`).
 
 Both files are written in row chunks (:data:`CHUNK_ROWS`): the record is row-major, and turning
 a chunk into columns while it is in cache costs a fraction of copying whole strided columns.
@@ -31,13 +31,11 @@ import numpy as np
 
 from edtest.report.identity import parse_utc
 from edtest.run.record import RunRecord
+from edtest.run.stream import stream_dtypes
 from edtest.signals import CHANNELS, COL_TIME_S
 
 #: Channels stored as unsigned integers when their values allow it.
 INTEGER_CHANNELS: dict[str, type] = {"cycle_index": np.uint32, "status_bits": np.uint32}
-
-#: Sample type of the MDF4 file's float channels (the time base is always float64).
-MDF_FLOAT_DTYPE = np.float32
 
 #: Rows per chunk when writing (1 Mi rows x 20 channels x 8 B = 168 MB of record).
 CHUNK_ROWS = 1 << 20
@@ -57,6 +55,16 @@ def channel_dtypes(record: RunRecord, float_dtype: type) -> list[np.dtype]:
                 continue
         out.append(np.dtype(np.float64 if i == COL_TIME_S else float_dtype))
     return out
+
+
+def stored_dtypes(record: RunRecord) -> list[np.dtype]:
+    """Storage type per channel of both files: whole-number counters/bits as uint32, the time
+    base, cycle time and SOC in float64, the other channels in float32 (their sensors resolve
+    far less than float32's 6e-8), or all in float64 when the run asked for full precision
+    (``record.meta["full_precision"]``, ``--full-precision``)."""
+    floats = stream_dtypes(bool(record.meta.get("full_precision", False)))
+    return [dt if dt.kind == "u" else floats[i]
+            for i, dt in enumerate(channel_dtypes(record, np.float64))]
 
 
 def column_chunks(record: RunRecord, dtypes: list[np.dtype]) -> Iterator[list[np.ndarray]]:
@@ -101,7 +109,7 @@ def write_mdf4(record: RunRecord, path: Path, *, identity: dict[str, Any] | None
     """
     from asammdf import MDF, Signal
 
-    dtypes = channel_dtypes(record, MDF_FLOAT_DTYPE)
+    dtypes = stored_dtypes(record)
     others = [i for i in range(len(CHANNELS)) if i != COL_TIME_S]
     mdf = MDF(version="4.10")
     try:
@@ -145,7 +153,7 @@ def write_parquet(record: RunRecord, path: Path, *, identity: dict[str, Any] | N
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    dtypes = channel_dtypes(record, np.float64)
+    dtypes = stored_dtypes(record)
     fields = [pa.field(ch.name, pa.from_numpy_dtype(dt), nullable=False,
                        metadata={"unit": ch.unit, "description": ch.description})
               for ch, dt in zip(CHANNELS, dtypes)]

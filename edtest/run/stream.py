@@ -25,6 +25,7 @@ from __future__ import annotations
 import os
 import queue
 import threading
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +44,22 @@ QUEUE_CHUNKS = 8
 FLOAT64_CHANNELS = ("time_s", "cycle_time_s", "soc")
 
 SEGMENT_GLOB = "recording.*.arrows"
+
+
+@dataclass(frozen=True)
+class StreamOptions:
+    """How a run records to its folder.
+
+    Attributes
+    ----------
+    flush_s
+        fsync the recording at least every this much bench time, s (``--flush-s``).
+    full_precision
+        Every channel in float64, in the stream and in signals.parquet (``--full-precision``).
+    """
+
+    flush_s: float = FLUSH_S
+    full_precision: bool = False
 
 
 def stream_dtypes(full_precision: bool = False) -> list[np.dtype]:
@@ -109,12 +126,14 @@ class RunStream:
         self._queue.put(("note", jr.plain(entry)))
 
     def close(self) -> None:
-        """Write what is queued, fsync, stop the worker; raise what the worker raised, if any."""
-        self._queue.put(("close", None))
-        self._thread.join()
-        self._journal.close()
-        if self.error is not None:
-            raise self.error
+        """Write what is queued, fsync, stop the worker; raise what the worker raised, if any.
+        Idempotent."""
+        if self._thread.is_alive():
+            self._queue.put(("close", None))
+            self._thread.join()
+            self._journal.close()
+            if self.error is not None:
+                raise self.error
 
     # --- the worker ----------------------------------------------------------------------------
     def _work(self) -> None:

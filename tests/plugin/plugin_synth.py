@@ -35,8 +35,14 @@ class FakeRuns:
         self.calls: list[tuple[str, Any, dict[str, Any]]] = []
 
     def __call__(self, bench: Any, setup: Any, *, meta: dict[str, Any], progress: Any,
-                 log_dir: Any = None) -> RunRecord:
+                 log_dir: Any = None, stream: Any = None, resume: Any = None) -> RunRecord:
         self.calls.append((bench, setup, meta))
         for k, soc in enumerate(self.socs):
             progress(k, soc, 10.0 * (k + 1), 30.0)
-        return synthetic_record(setup, meta, self.stop)
+        record = synthetic_record(setup, meta, self.stop)
+        if stream is not None:  # as run_test does: the rows and the stop into the run folder
+            stream.rows(record.data)
+            stream.note({"kind": "end", "code": record.stop.code.name,
+                         "message": record.stop.message, "time_s": record.stop.time_s,
+                         "cycle_index": 0, "cycles_completed": 1, "wall_s": 0.0})
+        return record

@@ -136,10 +136,10 @@ def test_the_report_is_written_once_per_run(pytester: pytest.Pytester, plans: Pa
 
     written = []
 
-    def fake_folder(record, metrics, results, *, plan_path, plan_text, out_root, pdf):
+    def fake_folder(record, metrics, results, *, plan_path, plan_text, out_root, pdf, name=None):
         written.append((plan_path.name, len(results), pdf, plan_text))
-        folder = Path(out_root) / "plan-run"
-        folder.mkdir(parents=True)
+        folder = Path(out_root) / name  # the run folder the run streamed into
+        assert (folder / "journal.jsonl").is_file()
         return folder
 
     monkeypatch.setattr(edtest.report, "write_run_folder", fake_folder)
@@ -148,7 +148,7 @@ def test_the_report_is_written_once_per_run(pytester: pytest.Pytester, plans: Pa
                                           "--no-pdf")
     assert result.ret == 0
     assert written == [("plan.yaml", 3, False, (plans / "plan.yaml").read_text())]
-    result.stdout.fnmatch_lines([f"  report: {plans / 'out' / 'plan-run' / 'report.html'}"])
+    result.stdout.fnmatch_lines([f"  report: {plans / 'out'}/plan-*/report.html"])
 
 
 def test_a_failing_report_writer_is_shown_and_fails_the_session(
@@ -170,7 +170,7 @@ def test_an_unexpected_run_error_fails_every_item_without_rerunning(
         pytester: pytest.Pytester, plans: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     calls = []
 
-    def crash(bench, setup, *, meta, progress, log_dir=None):
+    def crash(bench, setup, *, meta, progress, log_dir=None, stream=None, resume=None):
         calls.append(bench.spec)
         raise RuntimeError("bench driver crashed")
 
@@ -253,7 +253,7 @@ def test_plan_fixture_skips_without_a_testplan(pytester: pytest.Pytester) -> Non
 
 def test_a_bench_that_cannot_be_opened_exits_4(pytester: pytest.Pytester, plans: Path,
                                                monkeypatch: pytest.MonkeyPatch) -> None:
-    def no_bench(bench, setup, *, meta, progress, log_dir=None):
+    def no_bench(bench, setup, *, meta, progress, log_dir=None, stream=None, resume=None):
         raise BenchConnectionError("bench can0: SocketCAN channel 'can0' not found — is the interface up?")
 
     class ReachableBus:  # the up-front probe finds the interface; opening the bench then fails

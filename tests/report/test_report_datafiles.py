@@ -10,6 +10,7 @@ import pytest
 from report_synth import synthetic_record
 
 from edtest.report.datafiles import write_mdf4, write_parquet
+from edtest.run.stream import FLOAT64_CHANNELS
 from edtest.signals import CHANNELS, COL_CYCLE_INDEX, COL_STATUS_BITS, COL_TIME_S
 
 
@@ -44,6 +45,9 @@ def test_mdf4_opens_with_asammdf_names_units_comments_values(record, tmp_path: P
             np.testing.assert_array_equal(sig.timestamps, t)
             if ch.name in ("cycle_index", "status_bits"):
                 np.testing.assert_array_equal(sig.samples, record.data[:, i])
+            elif ch.name in FLOAT64_CHANNELS:  # time bases and SOC: float64, bit for bit
+                assert sig.samples.dtype == np.float64
+                np.testing.assert_array_equal(sig.samples, record.data[:, i])
             else:  # float32 in the MDF file: equal to 24-bit mantissa precision
                 assert sig.samples.dtype == np.float32
                 np.testing.assert_allclose(sig.samples, record.data[:, i], rtol=6e-8, atol=1e-30)
@@ -76,9 +80,31 @@ def test_parquet_columns_and_units(record, tmp_path: Path) -> None:
     assert field.metadata[b"description"].startswith(b"measured DC-link voltage")
     assert json.loads(schema.metadata[b"edtest.identity"]) == {"plan_name": "p"}
     for i, ch in enumerate(CHANNELS):
-        np.testing.assert_array_equal(table.column(ch.name).to_numpy(), record.data[:, i])
+        col = table.column(ch.name).to_numpy()
+        if ch.name in FLOAT64_CHANNELS or ch.name in ("cycle_index", "status_bits"):
+            np.testing.assert_array_equal(col, record.data[:, i])
+        else:  # float32 by default
+            assert col.dtype == np.float32
+            np.testing.assert_allclose(col, record.data[:, i], rtol=6e-8, atol=1e-30)
     df = pq.read_table(path).to_pandas()
     assert len(df) == record.n_steps
+
+
+def test_full_precision_keeps_every_channel_bit_for_bit(record, tmp_path: Path) -> None:
+    import pyarrow.parquet as pq
+    from asammdf import MDF
+
+    rec = synthetic_record(1, 0.05)
+    rec.meta["full_precision"] = True
+    table = pq.read_table(write_parquet(rec, tmp_path / "full.parquet"))
+    small = tmp_path / "small.parquet"
+    write_parquet(record, small)
+    assert (tmp_path / "full.parquet").stat().st_size > small.stat().st_size
+    with MDF(write_mdf4(rec, tmp_path / "full.mf4")) as mdf:
+        for i, ch in enumerate(CHANNELS):
+            np.testing.assert_array_equal(table.column(ch.name).to_numpy(), rec.data[:, i])
+            if i:
+                np.testing.assert_array_equal(mdf.get(ch.name).samples, rec.data[:, i])
 
 
 def test_chunked_writing_joins_the_chunks(tmp_path: Path, monkeypatch) -> None:
@@ -94,4 +120,5 @@ def test_chunked_writing_joins_the_chunks(tmp_path: Path, monkeypatch) -> None:
         np.testing.assert_array_equal(mdf.get("demand_speed_kmh").timestamps, rec.data[:, 0])
         np.testing.assert_allclose(mdf.get("soc").samples, rec["soc"], rtol=6e-8)
     table = pq.read_table(df.write_parquet(rec, tmp_path / "c.parquet"))
-    np.testing.assert_array_equal(table.column("dc_power_w").to_numpy(), rec["dc_power_w"])
+    np.testing.assert_array_equal(table.column("soc").to_numpy(), rec["soc"])
+    np.testing.assert_allclose(table.column("dc_power_w").to_numpy(), rec["dc_power_w"], rtol=6e-8)
