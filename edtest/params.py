@@ -229,11 +229,18 @@ class Limits:
 
 @dataclass(frozen=True)
 class Termination:
-    """When the test ends: SOC threshold, or a cycle count, or a time, whichever comes first."""
+    """When the test ends, whichever comes first: the SOC threshold (the paper's criterion), a
+    cycle count, a time, or the standard break-off criteria: the vehicle off the trace's
+    tolerance band (``trace_tolerance_kmh``) for ``trace_lost_after_s`` in a row, a distance,
+    a stop request of the battery simulator or the EDS (status bit ``STATUS_STOP_REQUEST``)."""
 
     soc_threshold: float = 0.20
     max_cycles: int | None = None
     max_time_s: float | None = None
+    trace_tolerance_kmh: float = 2.0
+    trace_lost_after_s: float | None = None
+    max_distance_km: float | None = None
+    stop_on_request: bool = True
 
 
 @dataclass(frozen=True)

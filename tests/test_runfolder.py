@@ -18,8 +18,9 @@ from edtest.session import BenchOptions, execute_plan
 
 PLANS = Path(__file__).resolve().parents[1] / "testplans"
 
-#: Resumed against uninterrupted: the resumed run's earlier rows come back from the recording,
-#: whose measured channels are float32 (relative resolution 6e-8); SOC is float64 throughout.
+#: Resumed against uninterrupted: the resumed run continues from the journal's float64 state (on
+#: the simulated bench bit for bit), but its record comes back from the recording, whose channels
+#: but time are float32 (relative resolution 6e-8): final SOC and consumption agree to 1e-6.
 REL_TOL = 1e-6
 
 
@@ -81,8 +82,12 @@ def test_resume_gives_the_uninterrupted_run_s_soc_and_consumption(runs):
     assert resumed.error is None, resumed.error
     assert whole.record.stop.code == resumed.record.stop.code == StopCode.MAX_CYCLES
     assert resumed.record.n_steps == whole.record.n_steps
-    assert metric(resumed, "soc_final") == pytest.approx(metric(whole, "soc_final"), rel=1e-12)
+    assert metric(resumed, "soc_final") == pytest.approx(metric(whole, "soc_final"), rel=REL_TOL)
     assert metric(whole, "soc_final") < metric(cut, "soc_final") - 0.01  # the cut run was short
+    # the run went on exactly: the journal's state at the end holds the float64 SOC
+    end_soc = [e for e in jr.read_journal(resumed.report) if e["kind"] == "cycle"][-1]["soc"]
+    whole_soc = [e for e in jr.read_journal(whole.report) if e["kind"] == "cycle"][-1]["soc"]
+    assert end_soc == whole_soc
     for key in ("consumption_kwh_per_100km", "distance_km", "regen_share_pct"):
         assert metric(resumed, key) == pytest.approx(metric(whole, key), rel=REL_TOL), key
     assert resumed.passed == whole.passed

@@ -67,6 +67,9 @@ STATUS_CURRENT_LIMITED = 1  # battery simulator clipped the current at a limit
 STATUS_TORQUE_LIMITED = 2  # EDS clipped the torque command at its envelope
 STATUS_POWER_LIMITED = 4  # battery could not supply the requested power (max-power point)
 STATUS_DYNO_LIMITED = 8  # dynamometer at its torque limit
+#: The battery simulator (BMS) or the EDS asks the test to end (a stop or derating flag): not a
+#: fault, the standard end of a range test; the run ends normally (``termination.stop_on_request``).
+STATUS_STOP_REQUEST = 16
 
 
 @dataclass(frozen=True)

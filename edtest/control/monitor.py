@@ -99,6 +99,8 @@ _LIMIT_FORMAT: dict[StopCode, tuple[str, str]] = {
     StopCode.LIMIT_INVERTER_TEMP: ("degC", ">"),
     StopCode.COMM_TIMEOUT: ("s", ">"),
     StopCode.SOC_THRESHOLD: ("", "<="),
+    StopCode.TRACE_LOST: ("s", ">="),
+    StopCode.MAX_DISTANCE: ("km", ">="),
 }
 
 
@@ -116,7 +118,9 @@ def stop_message(code: int, value: float, limit: float, time_s: float) -> str:
             return f"{text} {where}"
         shown = abs(value) if stop in (StopCode.LIMIT_TORQUE, StopCode.LIMIT_CURRENT,
                                        StopCode.LIMIT_SPEED) else value
-        digits = 3 if unit == "s" else 1
+        digits = 3 if unit in ("s", "km") else 1
+        if stop is StopCode.TRACE_LOST:
+            return f"{text}: off the band for {shown:.2f} s {op} {limit:.2f} s {where}"
         return f"{text}: {shown:.{digits}f} {unit} {op} {limit:.{digits}f} {unit} {where}"
     if stop in (StopCode.FAULT, StopCode.ALIVE_COUNTER, StopCode.CHECKSUM):
         return f"{text}: fault bits 0x{int(value):02x} {where}"

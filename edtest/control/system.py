@@ -46,8 +46,9 @@ from edtest.bench.base import (
     MEAS_WINDING_TEMP_C,
     N_CMD,
     N_MEAS,
+    STATUS_STOP_REQUEST,
 )
-from edtest.constants import J_PER_WH
+from edtest.constants import J_PER_WH, KMH_PER_MPS, M_PER_KM
 from edtest.control.monitor import STOP_NONE, limit_vector, monitor_step
 from edtest.control.preview import (
     D_BRAKE_POWER_W,
@@ -91,16 +92,21 @@ __all__ = ["ControlModel", "ControlSystem", "N_DEMAND", "control_step", "make_co
 #: Control parameters (``ControlModel.p``).
 (CP_DT_S, CP_MODE, CP_SPEED_LATENCY_TICKS, CP_TORQUE_LATENCY_TICKS, CP_SPEED_GAIN,
  CP_TORQUE_GAIN, CP_CAPACITY_J, CP_RESISTANCE_OHM, CP_MAX_DISCHARGE_A, CP_MAX_CHARGE_A,
- CP_TAPER_SOC, CP_SOC_THRESHOLD, CP_MAX_TIME_S, CP_KMH_PER_RPM, N_CP) = range(15)
+ CP_TAPER_SOC, CP_SOC_THRESHOLD, CP_MAX_TIME_S, CP_KMH_PER_RPM, CP_TRACE_TOL_KMH,
+ CP_TRACE_LOST_S, CP_MAX_DISTANCE_M, CP_STOP_ON_REQUEST, N_CP) = range(19)
 
-#: Control state (``ControlSystem.state``).
-(CS_STEP, CS_SOC, CS_CYCLE_INDEX, CS_STOP_CODE, CS_STOP_VALUE, CS_STOP_LIMIT, N_CS) = range(7)
+#: Control state (``ControlSystem.state``): off-trace time in a row, s; distance driven, m.
+(CS_STEP, CS_SOC, CS_CYCLE_INDEX, CS_STOP_CODE, CS_STOP_VALUE, CS_STOP_LIMIT, CS_OFF_TRACE_S,
+ CS_DISTANCE_M, N_CS) = range(9)
 
 ControlModel = namedtuple("ControlModel", ["p", "limits", "ocv_soc", "ocv_v"])
 ControlModel.__doc__ = """Control system parameters: ``p`` float64[N_CP], limits, OCV table."""
 
 STOP_SOC = int(StopCode.SOC_THRESHOLD)
 STOP_TIME = int(StopCode.MAX_TIME)
+STOP_TRACE = int(StopCode.TRACE_LOST)
+STOP_REQUEST = int(StopCode.STOP_REQUESTED)
+STOP_DISTANCE = int(StopCode.MAX_DISTANCE)
 
 
 @dataclass
@@ -182,6 +188,11 @@ def make_control(setup: TestSetup, *, mode: str | None = None) -> ControlSystem:
     p[CP_SOC_THRESHOLD] = term.soc_threshold
     p[CP_MAX_TIME_S] = math.inf if term.max_time_s is None else term.max_time_s
     p[CP_KMH_PER_RPM] = vehicle_speed_kmh(1.0, setup.vehicle)
+    p[CP_TRACE_TOL_KMH] = term.trace_tolerance_kmh
+    p[CP_TRACE_LOST_S] = math.inf if term.trace_lost_after_s is None else term.trace_lost_after_s
+    p[CP_MAX_DISTANCE_M] = (math.inf if term.max_distance_km is None
+                            else term.max_distance_km * M_PER_KM)
+    p[CP_STOP_ON_REQUEST] = 1.0 if term.stop_on_request else 0.0
     model = ControlModel(p, limit_vector(setup.limits), np.asarray(b.ocv_soc, dtype=np.float64),
                          np.asarray(b.ocv_v, dtype=np.float64))
     state = np.zeros(N_CS, dtype=np.float64)
@@ -200,6 +211,36 @@ def battery_command(cm: ControlModel, soc: float, cmd: np.ndarray) -> float:
     cmd[CMD_BAT_MAX_DISCHARGE_A] = p[CP_MAX_DISCHARGE_A]
     cmd[CMD_BAT_MAX_CHARGE_A] = charge_limit_a(soc, p[CP_MAX_CHARGE_A], p[CP_TAPER_SOC])
     return ocv
+
+
+@register_jitable
+def end_condition(p: np.ndarray, cs: np.ndarray, soc: float, step: float, meas_kmh: float,
+                  demand_kmh: float, status_bits: float) -> tuple[int, float, float]:
+    """The test's end conditions at one step: ``(stop code, value, limit)``, code 0 to go on.
+
+    In order: the SOC threshold (the paper's criterion), the time limit, then the standard
+    break-off criteria of range tests: a stop request of the battery simulator or the EDS
+    (status bit ``STATUS_STOP_REQUEST``), the measured speed off the trace by more than
+    ``trace_tolerance_kmh`` for ``trace_lost_after_s`` in a row, the distance driven (measured
+    speed integrated, m). Updates the off-trace time and the distance in ``cs``.
+    """
+    dt = p[CP_DT_S]
+    if abs(meas_kmh - demand_kmh) > p[CP_TRACE_TOL_KMH]:
+        cs[CS_OFF_TRACE_S] += dt
+    else:
+        cs[CS_OFF_TRACE_S] = 0.0
+    cs[CS_DISTANCE_M] += meas_kmh / KMH_PER_MPS * dt
+    if soc <= p[CP_SOC_THRESHOLD]:
+        return STOP_SOC, soc, p[CP_SOC_THRESHOLD]
+    if (step + 1.0) * dt >= p[CP_MAX_TIME_S] * (1.0 - 1e-12):
+        return STOP_TIME, (step + 1.0) * dt, p[CP_MAX_TIME_S]
+    if p[CP_STOP_ON_REQUEST] != 0.0 and (int(status_bits) & STATUS_STOP_REQUEST) != 0:
+        return STOP_REQUEST, status_bits, 0.0
+    if cs[CS_OFF_TRACE_S] >= p[CP_TRACE_LOST_S] * (1.0 - 1e-12):
+        return STOP_TRACE, cs[CS_OFF_TRACE_S], p[CP_TRACE_LOST_S]
+    if cs[CS_DISTANCE_M] >= p[CP_MAX_DISTANCE_M]:
+        return STOP_DISTANCE, cs[CS_DISTANCE_M] / M_PER_KM, p[CP_MAX_DISTANCE_M] / M_PER_KM
+    return 0, 0.0, 0.0
 
 
 @register_jitable
@@ -241,11 +282,10 @@ def control_step(k: int, demand: np.ndarray, cm: ControlModel, cs: np.ndarray,
 
     code, value, limit = monitor_step(meas, cm.limits)
     limit_stop = code != STOP_NONE
+    meas_kmh = meas[MEAS_SPEED_RPM] * p[CP_KMH_PER_RPM]
     if not limit_stop:
-        if soc <= p[CP_SOC_THRESHOLD]:
-            code, value, limit = STOP_SOC, soc, p[CP_SOC_THRESHOLD]
-        elif (step + 1.0) * dt >= p[CP_MAX_TIME_S] * (1.0 - 1e-12):
-            code, value, limit = STOP_TIME, t + dt, p[CP_MAX_TIME_S]
+        code, value, limit = end_condition(p, cs, soc, step, meas_kmh,
+                                           demand[k, D_SPEED_KMH], meas[MEAS_STATUS_BITS])
 
     speed_cmd, torque_cmd = controller_step(
         int(p[CP_MODE]), k, demand, p[CP_SPEED_LATENCY_TICKS], p[CP_TORQUE_LATENCY_TICKS],
@@ -269,7 +309,7 @@ def control_step(k: int, demand: np.ndarray, cm: ControlModel, cs: np.ndarray,
     row[COL_CMD_SPEED_RPM] = speed_cmd
     row[COL_CMD_TORQUE_NM] = torque_cmd
     row[COL_MEAS_SPEED_RPM] = meas[MEAS_SPEED_RPM]
-    row[COL_MEAS_SPEED_KMH] = meas[MEAS_SPEED_RPM] * p[CP_KMH_PER_RPM]
+    row[COL_MEAS_SPEED_KMH] = meas_kmh
     row[COL_MEAS_TORQUE_NM] = meas[MEAS_TORQUE_NM]
     row[COL_DC_VOLTAGE_V] = u
     row[COL_DC_CURRENT_A] = i

@@ -230,11 +230,16 @@ class PlantModel(Section):
 
 
 class TerminationModel(Section):
-    """When the test ends: SOC threshold, cycle count or time, whichever comes first."""
+    """When the test ends, whichever comes first: SOC threshold, cycle count, time, or the
+    standard break-off criteria (trace lost for a set time, a distance, a stop request)."""
 
     soc_threshold_pct: Annotated[float, Field(ge=0, lt=100)]
     max_cycles: Annotated[int, Field(ge=1)] | None = None
     max_time_s: Positive | None = None
+    trace_tolerance_kmh: Positive = 2.0
+    trace_lost_after_s: Positive | None = None
+    max_distance_km: Positive | None = None
+    stop_on_request: bool = True
 
 
 class LimitsModel(Section):

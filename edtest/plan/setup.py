@@ -149,7 +149,11 @@ def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup
                       max_inverter_temp_c=lim.max_inverter_temp_c,
                       feedback_timeout_s=lim.feedback_timeout_s),
         termination=Termination(soc_threshold=t.soc_threshold_pct / PCT_PER_UNIT,
-                                max_cycles=t.max_cycles, max_time_s=t.max_time_s),
+                                max_cycles=t.max_cycles, max_time_s=t.max_time_s,
+                                trace_tolerance_kmh=t.trace_tolerance_kmh,
+                                trace_lost_after_s=t.trace_lost_after_s,
+                                max_distance_km=t.max_distance_km,
+                                stop_on_request=t.stop_on_request),
         torque_step=None if step is None else TorqueStep(
             speed_rpm=step.speed_rpm, from_torque_nm=step.from_torque_nm,
             to_torque_nm=step.to_torque_nm, hold_s=step.hold_s),

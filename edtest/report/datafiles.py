@@ -9,11 +9,10 @@
   schema metadata ``edtest.units`` (JSON name -> unit) plus the run identity.
 
 Counters and bit fields (``cycle_index``, ``status_bits``) are stored as unsigned integers when
-every value is a whole number in range. Both files keep the time base, the cycle time and the
-battery model's SOC in float64 and store the measured and demanded channels as float32 (24-bit
-mantissa: relative resolution 6e-8, i.e. 0.02 W of 250 kW, 0.0002 N*m of 2500 N*m; below any
-bench sensor's resolution, as measurement files commonly store them): half the disk and half
-the write time of float64 (about 5 M samples x 20 channels for a depletion run). A run with
+every value is a whole number in range. Both files keep the time base in float64 and store every
+other channel as float32 (24-bit mantissa: relative resolution 6e-8, i.e. 0.02 W of 250 kW,
+0.0002 N*m of 2500 N*m, 1e-7 % SOC; below any bench sensor's resolution, as measurement files
+commonly store them): half the disk and half the write time of float64 (about 5 M samples x 20 channels for a depletion run). A run with
 ``--full-precision`` stores every channel in float64, bit for bit (:func:`stored_dtypes`).
 
 Both files are written in row chunks (:data:`CHUNK_ROWS`): the record is row-major, and turning
@@ -59,8 +58,8 @@ def channel_dtypes(record: RunRecord, float_dtype: type) -> list[np.dtype]:
 
 def stored_dtypes(record: RunRecord) -> list[np.dtype]:
     """Storage type per channel of both files: whole-number counters/bits as uint32, the time
-    base, cycle time and SOC in float64, the other channels in float32 (their sensors resolve
-    far less than float32's 6e-8), or all in float64 when the run asked for full precision
+    base in float64, the other channels in float32 (their sensors resolve far less than
+    float32's 6e-8), or all in float64 when the run asked for full precision
     (``record.meta["full_precision"]``, ``--full-precision``)."""
     floats = stream_dtypes(bool(record.meta.get("full_precision", False)))
     return [dt if dt.kind == "u" else floats[i]

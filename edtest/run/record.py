@@ -24,6 +24,9 @@ class StopCode(enum.IntEnum):
     SOC_THRESHOLD = 1  # battery model SOC reached the plan's threshold
     MAX_CYCLES = 2  # the plan's cycle count was driven
     MAX_TIME = 3  # the plan's time limit was reached
+    TRACE_LOST = 4  # the vehicle could not follow the trace within the tolerance for the set time
+    STOP_REQUESTED = 5  # the battery simulator or the EDS flagged "stop" (BMS stop, derating)
+    MAX_DISTANCE = 6  # the plan's distance was driven
     LIMIT_SPEED = 10  # over-speed
     LIMIT_TORQUE = 11  # over-torque
     LIMIT_CURRENT = 12  # over-current
@@ -40,8 +43,10 @@ class StopCode(enum.IntEnum):
 
     @property
     def completed(self) -> bool:
-        """True for the normal ends of a test (threshold, cycle count, time)."""
-        return self in (StopCode.SOC_THRESHOLD, StopCode.MAX_CYCLES, StopCode.MAX_TIME)
+        """True for the normal ends of a test (threshold, cycle count, time, and the standard
+        break-off criteria: trace lost, a stop request of the battery simulator/EDS, distance)."""
+        return self in (StopCode.SOC_THRESHOLD, StopCode.MAX_CYCLES, StopCode.MAX_TIME,
+                        StopCode.TRACE_LOST, StopCode.STOP_REQUESTED, StopCode.MAX_DISTANCE)
 
 
 STOP_TEXT: dict[StopCode, str] = {
@@ -49,6 +54,9 @@ STOP_TEXT: dict[StopCode, str] = {
     StopCode.SOC_THRESHOLD: "SOC threshold reached",
     StopCode.MAX_CYCLES: "cycle count reached",
     StopCode.MAX_TIME: "time limit reached",
+    StopCode.TRACE_LOST: "trace lost: the vehicle could not follow the cycle within the tolerance",
+    StopCode.STOP_REQUESTED: "stop requested by the battery simulator or the EDS (stop/derating flag)",
+    StopCode.MAX_DISTANCE: "distance reached",
     StopCode.LIMIT_SPEED: "over-speed limit",
     StopCode.LIMIT_TORQUE: "over-torque limit",
     StopCode.LIMIT_CURRENT: "over-current limit",

@@ -15,9 +15,10 @@ queue (a memcpy) and returns; conversion, compression, write and fsync happen in
 The queue is bounded (:data:`QUEUE_CHUNKS`), so a bench far faster than the disk (the simulated
 bench) waits for the writer instead of holding an unbounded backlog in memory.
 
-Storage types (:func:`stream_dtypes`): the time base, the cycle time and the battery model's SOC
-in float64; every other channel in float32 (relative resolution 6e-8, below any bench sensor's),
-or float64 with ``full_precision``.
+Storage types (:func:`stream_dtypes`): the time base in float64; every other channel in float32
+(relative resolution 6e-8, below any bench sensor's; SOC to 1e-7 %), or float64 with
+``full_precision``. A resume takes its state from the journal (float64, bit for bit), never
+from these rows.
 """
 
 from __future__ import annotations
@@ -40,8 +41,8 @@ FLUSH_S = 5.0
 #: Chunks the writer may have queued before ``rows`` waits for it.
 QUEUE_CHUNKS = 8
 
-#: Channels always stored in float64 (time bases and the model state the results hinge on).
-FLOAT64_CHANNELS = ("time_s", "cycle_time_s", "soc")
+#: Channels always stored in float64: the time base (float32 would round 50 000 s to 4 ms).
+FLOAT64_CHANNELS = ("time_s",)
 
 SEGMENT_GLOB = "recording.*.arrows"
 

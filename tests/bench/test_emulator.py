@@ -124,6 +124,10 @@ def test_command_line_bad_bench_is_one_line_and_exit_4(capsys: pytest.CaptureFix
     assert err.count("\n") == 1
 
 
+#: How long the emulator may take to stop after Ctrl-C, s (generous: the machine may be loaded).
+STOP_TIMEOUT_S = 120.0
+
+
 def test_command_line_runs_until_ctrl_c() -> None:
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
     proc = subprocess.Popen([sys.executable, "-m", "edtest.emulator", "--bench", "virtual:cli-test"],
@@ -133,7 +137,10 @@ def test_command_line_runs_until_ctrl_c() -> None:
         assert "on virtual:cli-test (real time, tick 10 ms); Ctrl-C to stop" in line
         time.sleep(0.3)
         proc.send_signal(signal.SIGINT)
-        rest = proc.communicate(timeout=10)[1]
+        # The check is a clean stop, not a fast one: under CPU load the first ticks (the plant
+        # kernel loaded from numba's cache) hold the interpreter for seconds before Ctrl-C is
+        # seen, so the wait is generous rather than tuned to an idle machine.
+        rest = proc.communicate(timeout=STOP_TIMEOUT_S)[1]
     finally:
         proc.kill()
     assert proc.returncode == 0

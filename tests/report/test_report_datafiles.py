@@ -45,7 +45,7 @@ def test_mdf4_opens_with_asammdf_names_units_comments_values(record, tmp_path: P
             np.testing.assert_array_equal(sig.timestamps, t)
             if ch.name in ("cycle_index", "status_bits"):
                 np.testing.assert_array_equal(sig.samples, record.data[:, i])
-            elif ch.name in FLOAT64_CHANNELS:  # time bases and SOC: float64, bit for bit
+            elif ch.name in FLOAT64_CHANNELS:  # float64, bit for bit
                 assert sig.samples.dtype == np.float64
                 np.testing.assert_array_equal(sig.samples, record.data[:, i])
             else:  # float32 in the MDF file: equal to 24-bit mantissa precision
@@ -120,5 +120,5 @@ def test_chunked_writing_joins_the_chunks(tmp_path: Path, monkeypatch) -> None:
         np.testing.assert_array_equal(mdf.get("demand_speed_kmh").timestamps, rec.data[:, 0])
         np.testing.assert_allclose(mdf.get("soc").samples, rec["soc"], rtol=6e-8)
     table = pq.read_table(df.write_parquet(rec, tmp_path / "c.parquet"))
-    np.testing.assert_array_equal(table.column("soc").to_numpy(), rec["soc"])
+    np.testing.assert_array_equal(table.column("time_s").to_numpy(), rec["time_s"])
     np.testing.assert_allclose(table.column("dc_power_w").to_numpy(), rec["dc_power_w"], rtol=6e-8)
