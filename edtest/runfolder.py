@@ -3,7 +3,7 @@
 ``start`` creates the folder of a plan run before its first step and opens the stream
 (:mod:`edtest.run.stream`) and the journal (:mod:`edtest.run.journal`) in it; ``finished`` drops
 the streamed segments once a normally ended run's final data files are written (they hold the
-same rows). ``record_from_folder`` rebuilds the :class:`~edtest.run.record.RunRecord` of any run
+same rows). ``record_from_folder`` rebuilds the :class:`~edtest.record.RunRecord` of any run
 folder (complete, stopped, or killed mid-run) from the journal and the recording;
 ``report_folder`` (``edtest report RUN_DIR``) checks and reports it; ``resume_folder``
 (``edtest resume RUN_DIR``) continues an interrupted run from its last completed cycle.
@@ -22,7 +22,7 @@ import numpy as np
 
 from edtest.errors import EdtestError, InputError
 from edtest.run import journal as jr
-from edtest.run.record import STOP_TEXT, RunRecord, StopCode, StopReason
+from edtest.record import STOP_TEXT, RunRecord, StopCode, StopReason
 from edtest.run.stream import FLUSH_S, SEGMENT_GLOB, RunStream, StreamOptions, read_recording
 
 def _utc(unix_s: float) -> str:

@@ -11,7 +11,7 @@ import pytest
 from edtest.errors import EdtestError, InputError
 from edtest.plan import load_plan
 from edtest.run import journal as jr
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 from edtest.run.stream import read_recording, read_segment
 from edtest.runfolder import record_from_folder, report_folder, resume_folder
 from edtest.session import BenchOptions, execute_plan

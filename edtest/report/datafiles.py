@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from edtest.report.identity import parse_utc
-from edtest.run.record import RunRecord
+from edtest.record import RunRecord
 from edtest.run.stream import stream_dtypes
 from edtest.signals import CHANNELS, COL_TIME_S
 

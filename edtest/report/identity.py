@@ -15,7 +15,7 @@ from typing import Any
 
 import edtest
 from edtest.checks.result import CheckResult
-from edtest.run.record import STOP_TEXT, RunRecord, StopCode
+from edtest.record import STOP_TEXT, RunRecord, StopCode
 
 
 @dataclass(frozen=True)

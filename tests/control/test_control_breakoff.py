@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from edtest.bench.base import (
+from edtest.vectors import (
     MEAS_DC_VOLTAGE_V,
     MEAS_SPEED_RPM,
     MEAS_STATUS_BITS,
@@ -24,7 +24,7 @@ from edtest.control.system import (
 )
 from edtest.metrics.core import compute_metrics
 from edtest.params import TestSetup, Termination
-from edtest.run.record import StopCode
+from edtest.record import StopCode
 from edtest.run.runner import run_test
 from edtest.signals import N_CHANNELS
 
