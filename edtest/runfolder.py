@@ -244,11 +244,13 @@ def resume_folder(folder: Path, *, bench_spec: str | None = None, pdf: bool = Tr
                                   resume=point)
     except Exception as error:  # noqa: BLE001 - the folder keeps what was recorded
         run.error = error
-        stream.close()
+        close_stream(stream)
         return run
-    stream.close()
+    stream_error = close_stream(stream)
     _, record = record_from_folder(folder)  # the resumed run as its folder now holds it
     record.extras.update({k: v for k, v in run.record.extras.items() if k != "incomplete"})
+    if stream_error:
+        record.extras["stream_error"] = stream_error
     run.record = record
     check_and_measure(run, setup)
     _write_report(run, folder.parent, pdf, folder)
@@ -261,6 +263,16 @@ def _last_write_unix(folder: Path) -> float:
     """When the interrupted session last wrote to the folder (its journal or recording), s."""
     paths = [folder / jr.JOURNAL, *folder.glob(SEGMENT_GLOB)]
     return max(p.stat().st_mtime for p in paths if p.exists())
+
+
+def close_stream(stream: RunStream) -> str:
+    """Close a run's stream; "" or, when the writer failed (a full disk), what went wrong: the
+    run itself goes on and keeps its record in memory, so this never raises."""
+    try:
+        stream.close()
+    except Exception as error:  # noqa: BLE001 - reported in the record's extras, never hidden
+        return f"the streamed recording of {stream.folder} failed: {type(error).__name__}: {error}"
+    return ""
 
 
 def remove_unstarted(folder: Path) -> None:

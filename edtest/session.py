@@ -124,15 +124,16 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
                                   stream=stream)
     except BenchConnectionError:
         if folder is not None:
-            stream.close()
+            runfolder.close_stream(stream)
             runfolder.remove_unstarted(folder)
         raise
     except Exception as error:  # noqa: BLE001 - kept, so that the plan's checks fail, not re-run
         run.error = error
         return run
     finally:
-        if stream is not None:
-            stream.close()
+        stream_error = "" if stream is None else runfolder.close_stream(stream)
+    if stream_error:  # the run's own record is whole: the report says what the stream lost
+        run.record.extras["stream_error"] = stream_error
     run.record.meta["full_precision"] = recording.full_precision
     check_and_measure(run, setup, progress)
     if folder is None:

@@ -48,6 +48,7 @@ def _plan_copy(tmp_path: Path, replace: tuple[str, str] | None = None) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_run_a_plan_without_pytest(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     plan = _plan_copy(tmp_path)
     code = main(["run", str(plan), "--bench", "sim", "--report-dir", str(tmp_path / "r"), "--no-pdf"])
@@ -59,6 +60,7 @@ def test_run_a_plan_without_pytest(tmp_path: Path, capsys: pytest.CaptureFixture
     assert (folder / "report.html").is_file() and (folder / "summary.json").is_file()
 
 
+@pytest.mark.slow
 def test_run_with_a_violated_limit_exits_1_and_names_the_check(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     # one CCBC cycle of the bus uses ~77 kWh/100 km; a 50 kWh/100 km ceiling must fail
     plan = _plan_copy(tmp_path, ("max_kwh_per_100km: 130", "max_kwh_per_100km: 50"))
@@ -76,6 +78,7 @@ def test_run_with_a_bad_plan_is_one_line_and_exit_4(tmp_path: Path, capsys: pyte
     assert "quick.yaml:" in err and "cycle.speed_unitt: unknown key" in err
 
 
+@pytest.mark.slow
 def test_a_plan_can_drive_one_cycle_without_preview_beside_its_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import json
 

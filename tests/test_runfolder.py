@@ -64,6 +64,7 @@ def runs(tmp_path_factory):
     return whole, cut, resumed, cut_copy
 
 
+@pytest.mark.slow
 def test_an_interrupted_run_keeps_its_stream_and_journal(runs):
     _, cut, _, copy = runs
     assert cut.record.stop.code == StopCode.INTERRUPTED
@@ -77,6 +78,7 @@ def test_an_interrupted_run_keeps_its_stream_and_journal(runs):
     np.testing.assert_allclose(rows, cut.record.data, rtol=1e-7, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_resume_gives_the_uninterrupted_run_s_soc_and_consumption(runs):
     whole, cut, resumed, _ = runs
     assert resumed.error is None, resumed.error
@@ -93,6 +95,7 @@ def test_resume_gives_the_uninterrupted_run_s_soc_and_consumption(runs):
     assert resumed.passed == whole.passed
 
 
+@pytest.mark.slow
 def test_the_resumed_report_says_when_and_for_how_long_it_was_interrupted(runs):
     _, _, resumed, _ = runs
     summary = json.loads((resumed.report / "summary.json").read_text())
@@ -105,6 +108,7 @@ def test_the_resumed_report_says_when_and_for_how_long_it_was_interrupted(runs):
     assert not list(resumed.report.glob("recording.*.arrows"))  # ended normally: parquet holds it
 
 
+@pytest.mark.slow
 def test_a_finished_run_is_not_resumed_and_a_changed_plan_is_refused(runs, tmp_path):
     whole, _, _, copy = runs
     with pytest.raises(EdtestError, match="ended normally"):
@@ -122,6 +126,7 @@ def test_a_finished_run_is_not_resumed_and_a_changed_plan_is_refused(runs, tmp_p
         plan.write_text(original)
 
 
+@pytest.mark.slow
 def test_report_of_a_folder_cut_off_mid_batch_keeps_the_whole_batches(runs, tmp_path):
     _, _, _, copy = runs
     folder = tmp_path / "killed"
@@ -151,3 +156,15 @@ def test_report_of_a_folder_cut_off_mid_batch_keeps_the_whole_batches(runs, tmp_
 def test_report_of_a_folder_without_a_journal_is_one_clear_line(tmp_path):
     with pytest.raises(InputError, match="not a run folder"):
         report_folder(tmp_path, pdf=False)
+
+
+def test_a_failing_stream_writer_never_stalls_or_breaks_the_run(tmp_path, monkeypatch):
+    from edtest.run import stream as st
+    from edtest.runfolder import close_stream
+
+    monkeypatch.setattr(st, "MAX_PENDING_BYTES", 1000)
+    s = st.RunStream(tmp_path, 0.01)
+    monkeypatch.setattr(st, "_sync", lambda f: (_ for _ in ()).throw(OSError(28, "No space left")))
+    for _ in range(50):  # far more than MAX_PENDING_BYTES: rows() must not block on a dead writer
+        s.rows(np.zeros((600, 20)))
+    assert "No space left" in close_stream(s)

@@ -2,6 +2,8 @@
 
 from pathlib import Path
 
+import pytest
+
 import edtest.shipped as shipped
 from edtest.cli import main
 
@@ -35,6 +37,7 @@ def test_edtest_plans_lists_every_shipped_plan(capsys):
     assert "12 m city bus" in out
 
 
+@pytest.mark.slow
 def test_the_plugin_finds_a_bare_plan_name(pytester):
     pytester.chdir()
     (pytester.path / "testplans").symlink_to(REPO / "testplans")

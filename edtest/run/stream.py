@@ -12,8 +12,8 @@ run's identity at the start, the state at the end of every cycle (to resume from
 
 Nothing the control loop does waits on the disk: :meth:`RunStream.rows` copies the rows into a
 queue (a memcpy) and returns; conversion, compression, write and fsync happen in the worker.
-The queue is bounded (:data:`QUEUE_CHUNKS`), so a bench far faster than the disk (the simulated
-bench) waits for the writer instead of holding an unbounded backlog in memory.
+The queue is bounded (:data:`MAX_PENDING_BYTES`), so a bench far faster than the disk (the
+simulated bench) waits for the writer instead of holding an unbounded backlog in memory.
 
 Storage types (:func:`stream_dtypes`): the time base in float64; every other channel in float32
 (relative resolution 6e-8, below any bench sensor's; SOC to 1e-7 %), or float64 with
@@ -38,8 +38,9 @@ from edtest.signals import CHANNELS, N_CHANNELS
 #: Default flush and fsync interval, s of bench time.
 FLUSH_S = 5.0
 
-#: Chunks the writer may have queued before ``rows`` waits for it.
-QUEUE_CHUNKS = 8
+#: Bytes of rows the writer may have queued before ``rows`` waits for it (64 MB: over an hour
+#: of a real-time bench's rows, a few cycles of the simulated bench's).
+MAX_PENDING_BYTES = 64 << 20
 
 #: Channels always stored in float64: the time base (float32 would round 50 000 s to 4 ms).
 FLOAT64_CHANNELS = ("time_s",)
@@ -108,7 +109,9 @@ class RunStream:
         self.path = segment_path(self.folder, self.index)
         self.rows_written = first_row  # rows on disk (all segments), as the worker counts them
         self.error: BaseException | None = None
-        self._queue: queue.Queue[tuple[str, Any]] = queue.Queue(maxsize=QUEUE_CHUNKS)
+        self._queue: queue.Queue[tuple[str, Any]] = queue.Queue()
+        self._pending = threading.Condition()
+        self._pending_bytes = 0
         self._journal = jr.Journal(self.folder)
         self._journal.append({"kind": "segment", "file": self.path.name, "first_row": first_row,
                               "full_precision": full_precision})
@@ -119,7 +122,12 @@ class RunStream:
     def rows(self, rows: np.ndarray) -> None:
         """Queue rows (float[n, N_CHANNELS]) for writing; a copy is taken, nothing waits on disk."""
         if len(rows):
-            self._queue.put(("rows", np.array(rows, dtype=np.float64, copy=True)))
+            with self._pending:
+                while self._pending_bytes > MAX_PENDING_BYTES and self._thread.is_alive():
+                    self._pending.wait(0.1)
+                chunk = np.array(rows, dtype=np.float64, copy=True)
+                self._pending_bytes += chunk.nbytes
+            self._queue.put(("rows", chunk))
 
     def note(self, entry: dict[str, Any]) -> None:
         """Queue a journal entry (its values taken now); it is written once every row queued
@@ -148,6 +156,10 @@ class RunStream:
             while True:
                 kind, item = self._queue.get()
                 try:
+                    if kind == "rows":
+                        with self._pending:
+                            self._pending_bytes -= item.nbytes
+                            self._pending.notify_all()
                     if kind == "rows" and self.error is None:
                         arrays = [pa.array(np.ascontiguousarray(item[:, i], dtype=dt))
                                   for i, dt in enumerate(self.dtypes)]

@@ -47,6 +47,7 @@ def quick_runs(tmp_path_factory: pytest.TempPathFactory) -> dict:
     return runs
 
 
+@pytest.mark.slow
 def test_quick_plan_on_virtual_gives_the_verdicts_of_sim(quick_runs: dict) -> None:
     (sim, _, sim_checks), (virt, _, virt_checks) = quick_runs["sim"], quick_runs["virtual"]
     assert sim.stop.code is virt.stop.code is StopCode.MAX_CYCLES

@@ -28,6 +28,7 @@ def test_quick_bus_plan_passes_on_sim(pytester: pytest.Pytester) -> None:
                                  "  checks: 10 passed, 0 failed"])
 
 
+@pytest.mark.slow
 def test_bus_depletion_plan_on_sim(pytester: pytest.Pytester) -> None:
     """The whole depletion run: every check passes but the Table 2 comparison.
 
@@ -49,6 +50,7 @@ def test_bus_depletion_plan_on_sim(pytester: pytest.Pytester) -> None:
     ])
 
 
+@pytest.mark.slow
 def test_truck_plan_passes_on_sim(pytester: pytest.Pytester) -> None:
     result = run_plan(pytester, "cwtvc_truck")
     assert result.ret == 0, result.stdout.str()
@@ -68,6 +70,7 @@ def test_bench_fixture_opens_the_plans_bench(pytester: pytest.Pytester) -> None:
     result.assert_outcomes(passed=1, deselected=10)
 
 
+@pytest.mark.slow
 def test_comparison_plan_on_sim(pytester: pytest.Pytester) -> None:
     result = run_plan(pytester, "compare_eds")
     assert result.ret == 0, result.stdout.str()

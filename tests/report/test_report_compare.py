@@ -55,6 +55,7 @@ def test_table3_values_and_best_marks(entries) -> None:
     assert {r["key"] for r in info} >= {"peak_torque_nm", "mass_kg", "cycles_completed"}
 
 
+@pytest.mark.slow
 def test_comparison_folder(entries, tmp_path: Path) -> None:
     plan = tmp_path / "compare_eds.yaml"
     plan.write_bytes(b"title: three systems\nsystems: [A, B, C]\n")

@@ -19,6 +19,7 @@ EXPECTED_FIGURES = {"speed_run.svg", "speed_zoom.svg", "torque.svg", "battery.sv
                     "temperatures.svg", "efficiency_map.svg"}
 
 
+@pytest.mark.slow
 def test_folder_layout(hostile_folder: Path) -> None:
     assert hostile_folder.parent.name == "out"
     assert hostile_folder.name == "hostile-20250102-030405"  # <plan>-<run start, UTC>
@@ -130,6 +131,7 @@ def test_pdf_text_and_page_count(hostile_folder: Path) -> None:
     assert re.search(r"Curb mass\s+m\s?a\s+12000\s+kg", text)
 
 
+@pytest.mark.slow
 def test_aborted_run_says_why(tmp_path: Path) -> None:
     stop = StopReason(StopCode.LIMIT_CURRENT, "over-current limit: 702.4 A > 650.0 A at "
                       "t = 812.31 s", 812.31, 0)
@@ -147,6 +149,7 @@ def test_aborted_run_says_why(tmp_path: Path) -> None:
     assert (folder / "plan.yaml").read_bytes() == b"title: abort\n"
 
 
+@pytest.mark.slow
 def test_optional_figures_appear_only_with_their_data(tmp_path: Path) -> None:
     record = synthetic_record(1, 0.1, meta={"plan_name": "extras"})
     baseline = synthetic_record(1, 0.1, speed_lag_steps=8)
@@ -164,6 +167,7 @@ def test_optional_figures_appear_only_with_their_data(tmp_path: Path) -> None:
     assert not (folder / "plan.yaml").exists()
 
 
+@pytest.mark.slow
 def test_generated_names_never_collide(tmp_path: Path) -> None:
     record = synthetic_record(1, 1.0, meta={"plan_name": "a plan/with:odd chars"})
     a = write_run_folder(record, {}, [], plan_path=None, out_root=tmp_path, pdf=False)

@@ -36,6 +36,7 @@ def _run(plan, system=None, max_cycles=None):
     return record, metrics, run_checks(plan, record, metrics)
 
 
+@pytest.mark.slow
 def test_quick_plan_report(tmp_path: Path) -> None:
     from asammdf import MDF
 
@@ -70,6 +71,7 @@ def test_quick_plan_report(tmp_path: Path) -> None:
         assert f"Overall verdict: {expected}" in " ".join(text.split())
 
 
+@pytest.mark.slow
 def test_compare_plan_report(tmp_path: Path) -> None:
     plan = load_plan(REPO / "testplans" / "compare_eds.yaml")
     entries = []
