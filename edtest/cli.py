@@ -10,6 +10,7 @@ Subcommands, each a thin adapter onto the stage that does the work::
     edtest plans             (the shipped test plans)
     edtest report RUN_DIR    (report any run folder: complete, stopped or killed mid-run)
     edtest resume RUN_DIR    (continue an interrupted run from its last completed cycle)
+    edtest sweep testplans/sweeps/bus_payload_ratio.yaml [--scheduler ADDRESS]
 
 Exit codes: 0 success, 1 a check failed or the run was aborted, 2 bad command line (argparse),
 4 bad input (plan, vehicle file, cycle, bench spec), with one line naming file, line and field.
@@ -145,7 +146,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run a test plan on a bench and write its report")
     p.add_argument("plan", help="test plan YAML")
-    p.add_argument("--bench", default="sim", help="sim | virtual | can0 | <interface>:<channel>")
+    p.add_argument("--bench", default="sim",
+                   help="sim | virtual | can0 | <interface>:<channel> | NAME:ARGS of a bench plug-in")
     p.add_argument("--bench-profile", default=None,
                    help="CAN benches: bench profile YAML for your own DBC (default: the shipped one)")
     p.add_argument("--realtime", action="store_true",
@@ -183,7 +185,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bench", default=None, help="must be the run's bench (default: the run's)")
     p.add_argument("--no-pdf", action="store_true", help="HTML only (faster)")
     p.set_defaults(func=_resume)
+
+    p = sub.add_parser("plugins", help="list the installed benches, check types and battery models")
+    p.set_defaults(func=_plugins)
+
+    from edtest.sweep.cli import add_parser as add_sweep
+
+    add_sweep(sub)
     return parser
+
+
+def _plugins(args: argparse.Namespace) -> int:
+    from edtest.plugins import plugins_command
+
+    return plugins_command()
 
 
 def main(argv: list[str] | None = None) -> int:

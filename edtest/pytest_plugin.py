@@ -61,9 +61,11 @@ _COMPARISONS = pytest.StashKey[list]()  # comparison report folders written
 def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("edtest", "edtest: electric drive system test plans")
     group.addoption("--testplan", action="append", default=[], metavar="PATH",
-                    help="run this test plan (YAML); repeatable")
+                    help="run this test plan (YAML), or every *.yaml plan in this folder; "
+                         "repeatable")
     group.addoption("--bench", default="sim", metavar="SPEC",
-                    help="bench: sim (default), virtual, can0 or <python-can interface>:<channel>")
+                    help="bench: sim (default), virtual, can0, <python-can interface>:<channel> "
+                         "or NAME:ARGS of an installed bench plug-in (edtest plugins)")
     group.addoption("--bench-profile", default=None, metavar="PATH",
                     help="CAN benches: bench profile YAML mapping the bench's signals to your own "
                          "DBC (default: the shipped edtest_bench.dbc profile)")
@@ -81,7 +83,7 @@ def pytest_configure(config: pytest.Config) -> None:
     plans: dict[Path, Any] = {}
     errors: list[str] = []
     base = Path(config.invocation_params.dir)
-    for text in wanted:
+    for text in _plan_files(wanted, base):
         path = resolve_plan_path(text, base)  # a bare name: testplans/<name> (design card)
         shown = Path(text) if path == base / text else path  # messages name it as the user did
         if not path.is_file():
@@ -94,13 +96,14 @@ def pytest_configure(config: pytest.Config) -> None:
         except PlanError as error:
             errors.append(str(error))
     spec = config.getoption("bench")
-    if wanted and spec.strip() not in ("sim", "virtual"):
-        try:  # a real CAN interface: reach it now, so a missing one is a usage error up front
-            from edtest.bench.factory import open_bus, parse_bench_spec
+    if wanted:
+        try:  # an unknown bench is a usage error up front; a real CAN interface is reached now
+            from edtest.bench.factory import open_bus
+            from edtest.plugins import BARE_NAME_BENCH, PYTHON_CAN_BENCH, resolve_bench
 
-            parse_bench_spec(spec)
-            if not errors:
-                open_bus(spec).shutdown()
+            entry, args = resolve_bench(spec)
+            if entry.name in (BARE_NAME_BENCH, PYTHON_CAN_BENCH) and not errors:
+                open_bus(args if entry.name == PYTHON_CAN_BENCH else f"socketcan:{args}").shutdown()
         except BenchConnectionError as error:
             errors.append(str(error))
     profile = config.getoption("bench_profile")
@@ -122,6 +125,29 @@ def pytest_configure(config: pytest.Config) -> None:
             config.args = list(config.args) + [a for a in args if a not in config.args]
         else:  # no paths given: run the plans, not the whole testpaths
             config.args = args
+
+
+def _plan_files(wanted: list[str], base: Path) -> list[str]:
+    """``--testplan`` values with each folder replaced by the ``*.yaml`` plans directly in it."""
+    out: list[str] = []
+    for text in wanted:
+        folder = Path(text) if Path(text).is_absolute() else base / text
+        if folder.is_dir():
+            out += [str(Path(text) / p.name) for p in sorted(folder.glob("*.yaml"))]
+        else:
+            out.append(text)
+    return out
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config: pytest.Config, log: Any) -> Any:
+    """Under ``pytest -n`` (pytest-xdist), the checks of one plan (and drive system) go to one
+    worker, so that its bench run executes once; other tests are shared out by module."""
+    if not config.stash.get(_PLANS, {}) or config.getoption("dist", "load") != "load":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    return LoadScopeScheduling(config, log)
 
 
 def pytest_collect_file(file_path: Path, parent: pytest.Collector) -> pytest.Collector | None:

@@ -8,6 +8,7 @@ pytest's collection, items, exit codes and terminal output.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -114,14 +115,20 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
 
     recording = recording or StreamOptions()
     run = PlanRun(plan, system, bench)
+    if plan.kind == "characterisation":
+        from edtest.session_characterisation import execute_characterisation
+
+        return execute_characterisation(run, report_root=report_root, pdf=pdf,
+                                        progress=progress)
     setup = plan.to_setup(system)
+    # one staging folder per process: parallel sessions (pytest -n) never remove another's
+    staging = None if report_root is None else report_root / f"can-logs-{os.getpid()}"
     folder = stream = None
     if report_root is not None:  # the run folder first: the run streams its data into it
         folder, stream = runfolder.start(plan, system, bench, report_root, recording)
     try:
         run.record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
-                                  log_dir=None if report_root is None else report_root / "can-logs",
-                                  stream=stream)
+                                  log_dir=staging, stream=stream)
     except BenchConnectionError:
         if folder is not None:
             runfolder.close_stream(stream)
@@ -143,7 +150,8 @@ def execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_r
         if run.report is not None:
             runfolder.finished(folder, run.record)
         try:  # the CAN log was moved into the run folder: drop the emptied staging folder
-            (report_root / "can-logs").rmdir()
+            if staging is not None:
+                staging.rmdir()
         except OSError:
             pass
     return run
@@ -237,6 +245,10 @@ def write_comparison_report(runs: list[PlanRun], report_root: Path, pdf: bool = 
 
 def summary_lines(run: PlanRun) -> list[str]:
     """The summary of one run (format documented in :mod:`edtest.pytest_plugin`)."""
+    if run.plan.kind == "characterisation":
+        from edtest.session_characterisation import characterisation_summary
+
+        return characterisation_summary(run)
     plan, rec, m = run.plan, run.record, run.metrics
     label = plan.name + (f" [{run.system}]" if run.system else "")
     head = f"{label}: {plan.path} (sha256 {plan.sha256[:12]}) on bench {run.bench_spec}"

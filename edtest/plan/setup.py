@@ -7,8 +7,11 @@ loader.
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, TypeVar
+
+from pydantic import BaseModel
 
 from edtest.constants import J_PER_KWH, J_PER_WH, MS_PER_S, PCT_PER_UNIT, W_PER_KW
 from edtest.params import (
@@ -31,6 +34,8 @@ from edtest.plan.sections import (
     ControlModel,
     ConversionModel,
     EdsModel,
+    LimitsModel,
+    PlantModel,
     VehicleModel,
 )
 
@@ -38,6 +43,13 @@ if TYPE_CHECKING:
     from edtest.plan.model import Plan
 
 WH_PER_KWH = J_PER_KWH / J_PER_WH
+R = TypeVar("R")
+
+
+def record_of(cls: type[R], section: BaseModel) -> R:
+    """The parameter record of a section generated from it (``sections.section_of``): same keys."""
+    keys = {f.name for f in dataclasses.fields(cls)} & set(type(section).model_fields)
+    return cls(**{k: getattr(section, k) for k in keys})
 
 
 def grade_rad(grade_pct: float) -> float:
@@ -122,9 +134,24 @@ def battery_params(battery: BatteryModel) -> BatteryParams:
     )
 
 
+def dyno_params(plant: PlantModel) -> DynoParams:
+    """The simulated plant's dynamometer system."""
+    return record_of(DynoParams, plant.dyno)
+
+
+def delay_params(plant: PlantModel) -> BenchDelays:
+    """The simulated plant's own (true) delays."""
+    return record_of(BenchDelays, plant)
+
+
+def limit_params(lim: LimitsModel) -> Limits:
+    """The limit monitor's limits."""
+    return record_of(Limits, lim)
+
+
 def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup:
     """The whole :class:`~edtest.params.TestSetup` of a plan, for one drive system."""
-    c, p, d = control, plan.plant, plan.plant.dyno
+    c, p = control, plan.plant
     t, lim, step = plan.termination, plan.limits, plan.torque_step
     return TestSetup(
         cycle=plan.cycle.path if plan.cycle.path is not None else str(plan.cycle.name),
@@ -133,21 +160,12 @@ def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup
         conversion=conversion_params(plan.conversion),
         eds=eds_params(eds),
         battery=battery_params(plan.battery),
-        dyno=DynoParams(gearbox_ratio=d.gearbox_ratio, gearbox_efficiency=d.gearbox_efficiency,
-                        inertia_kgm2=d.inertia_kgm2, speed_bandwidth_hz=d.speed_bandwidth_hz,
-                        max_torque_nm=d.max_torque_nm, max_speed_rpm=d.max_speed_rpm),
-        delays=BenchDelays(command_delay_s=p.command_delay_s,
-                           measurement_delay_s=p.measurement_delay_s, jitter_s=p.jitter_s,
-                           seed=p.seed),
+        dyno=dyno_params(p), delays=delay_params(p),
         control=ControlParams(mode=c.mode, dt_s=c.step_s, speed_latency_s=c.speed_latency_s,
                               torque_latency_s=c.torque_latency_s,
                               speed_feedback_gain=c.speed_feedback_gain,
                               torque_feedback_gain=c.torque_feedback_gain),
-        limits=Limits(max_speed_rpm=lim.max_speed_rpm, max_torque_nm=lim.max_torque_nm,
-                      max_current_a=lim.max_current_a, min_voltage_v=lim.min_voltage_v,
-                      max_winding_temp_c=lim.max_winding_temp_c,
-                      max_inverter_temp_c=lim.max_inverter_temp_c,
-                      feedback_timeout_s=lim.feedback_timeout_s),
+        limits=limit_params(lim),
         termination=Termination(soc_threshold=t.soc_threshold_pct / PCT_PER_UNIT,
                                 max_cycles=t.max_cycles, max_time_s=t.max_time_s,
                                 trace_tolerance_kmh=t.trace_tolerance_kmh,

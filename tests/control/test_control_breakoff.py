@@ -15,13 +15,7 @@ from edtest.vectors import (
 from edtest.bench.sim import SimBench
 from edtest.control.monitor import stop_message
 from edtest.control.preview import D_SPEED_KMH, N_DEMAND
-from edtest.control.system import (
-    CP_KMH_PER_RPM,
-    CS_DISTANCE_M,
-    CS_OFF_TRACE_S,
-    control_step,
-    make_control,
-)
+from edtest.control.system import CP, CS, control_step, make_control
 from edtest.metrics.core import compute_metrics
 from edtest.params import TestSetup, Termination
 from edtest.record import StopCode
@@ -35,7 +29,7 @@ def drive(term: Termination, speed_kmh: float, demand_kmh: float, steps: int, st
     """Steps of the control system with a constant measured speed and demand; (code, step, c)."""
     setup = replace(TestSetup(), termination=term)
     c = make_control(setup)
-    kmh_per_rpm = c.model.p[CP_KMH_PER_RPM]
+    kmh_per_rpm = c.model.p[CP.KMH_PER_RPM]
     d = np.zeros((steps + 10, N_DEMAND))
     d[:, D_SPEED_KMH] = demand_kmh
     meas = np.zeros(N_MEAS)
@@ -56,7 +50,7 @@ def test_trace_lost_after_the_set_time_off_the_band():
     assert code == StopCode.TRACE_LOST
     assert (k + 1) * DT == pytest.approx(3.0)
     assert StopCode.TRACE_LOST.completed
-    msg = stop_message(code, c.state[CS_OFF_TRACE_S], 3.0, k * DT)
+    msg = stop_message(code, c.state[CS.OFF_TRACE_S], 3.0, k * DT)
     assert msg.startswith("trace lost") and "3.00 s >= 3.00 s" in msg
 
 
@@ -68,14 +62,14 @@ def test_inside_the_band_or_without_the_criterion_the_trace_is_kept():
 def test_the_off_trace_time_counts_in_a_row_only():
     term = Termination(trace_lost_after_s=3.0)
     _, _, c = drive(term, 27.0, 30.0, 200)
-    assert c.state[CS_OFF_TRACE_S] == pytest.approx(2.0)
+    assert c.state[CS.OFF_TRACE_S] == pytest.approx(2.0)
     d = np.zeros((20, N_DEMAND))
     d[:, D_SPEED_KMH] = 30.0
     meas = np.zeros(N_MEAS)
     meas[MEAS_DC_VOLTAGE_V] = 600.0
-    meas[MEAS_SPEED_RPM] = 30.0 / c.model.p[CP_KMH_PER_RPM]  # back on the trace
+    meas[MEAS_SPEED_RPM] = 30.0 / c.model.p[CP.KMH_PER_RPM]  # back on the trace
     control_step(0, d, c.model, c.state, meas, c.cmd, np.zeros(N_CHANNELS))
-    assert c.state[CS_OFF_TRACE_S] == 0.0
+    assert c.state[CS.OFF_TRACE_S] == 0.0
 
 
 def test_a_stop_request_of_the_battery_simulator_or_eds_ends_the_test():
@@ -91,7 +85,7 @@ def test_a_stop_request_of_the_battery_simulator_or_eds_ends_the_test():
 def test_distance_driven_ends_the_test():
     code, k, c = drive(Termination(max_distance_km=0.1), 36.0, 36.0, 100_000)  # 10 m/s
     assert code == StopCode.MAX_DISTANCE
-    assert c.state[CS_DISTANCE_M] == pytest.approx(100.0, abs=0.11)
+    assert c.state[CS.DISTANCE_M] == pytest.approx(100.0, abs=0.11)
     assert (k + 1) * DT == pytest.approx(10.0, abs=0.011)
 
 
