@@ -178,7 +178,9 @@ class RunStream:
                         _sync(f)
                         return
                 except BaseException as error:  # noqa: BLE001 - kept for close(); the run goes on
-                    self.error = error
+                    self.error = self.error or error
+                    if kind == "close":
+                        return
 
 
 def _sync(f: Any) -> None:
