@@ -8,6 +8,9 @@ Subcommands, each a thin adapter onto the stage that does the work::
     edtest plan schema
     edtest cycles            (the built-in cycle library with its statistics)
     edtest conformance --bench can0   (the devices against docs/can.md)
+    edtest plans             (the shipped test plans)
+    edtest report RUN_DIR    (report any run folder: complete, stopped or killed mid-run)
+    edtest resume RUN_DIR    (continue an interrupted run from its last completed cycle)
     edtest sweep testplans/sweeps/bus_payload_ratio.yaml [--scheduler ADDRESS]
 
 Exit codes: 0 success, 1 a check failed or the run was aborted, 2 bad command line (argparse),
@@ -56,8 +59,12 @@ def _run(args: argparse.Namespace) -> int:
     problems = option_errors(bench, Path(args.report_dir))
     if problems:
         raise InputError("; ".join(problems))
-    outcome = run_plan_file(Path(args.plan), bench=bench, report_dir=Path(args.report_dir),
-                            pdf=not args.no_pdf, progress_stream=sys.stderr)
+    from edtest.run.stream import StreamOptions
+    from edtest.shipped import resolve_plan_path
+
+    outcome = run_plan_file(resolve_plan_path(args.plan), bench=bench, report_dir=Path(args.report_dir),
+                            pdf=not args.no_pdf, progress_stream=sys.stderr,
+                            recording=StreamOptions(args.flush_s, args.full_precision))
     print(outcome.summary_text())
     return EXIT_OK if outcome.passed else EXIT_FAILED
 
@@ -95,6 +102,49 @@ def _cycles(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _report(args: argparse.Namespace) -> int:
+    from edtest.runfolder import report_folder
+
+    folder, record, results = report_folder(Path(args.run_dir), pdf=not args.no_pdf)
+    failed = [r.name for r in results if not r.passed]
+    print(f"{folder}: {record.stop.message}")
+    print(f"  recorded {record.duration_s:.2f} s ({record.n_steps} steps), "
+          f"{record.cycles_completed} whole cycle(s); checks: {len(results) - len(failed)} "
+          f"passed, {len(failed)} failed" + (f" ({', '.join(failed)})" if failed else ""))
+    print(f"  report: {folder / 'report.html'}")
+    return EXIT_OK if not record.stop.aborted and not failed else EXIT_FAILED
+
+
+def _resume(args: argparse.Namespace) -> int:
+    from edtest.runfolder import resume_folder
+    from edtest.session import SessionOutcome
+
+    run = resume_folder(Path(args.run_dir), bench_spec=args.bench, pdf=not args.no_pdf)
+    outcome = SessionOutcome([run])
+    print(outcome.summary_text())
+    return EXIT_OK if outcome.passed else EXIT_FAILED
+
+
+def _plans(args: argparse.Namespace) -> int:
+    from edtest.plan import load_plan
+    from edtest.shipped import shipped_plans
+
+    plans = shipped_plans()
+    print(f"{'plan':22s} {'title'}")
+    for path in plans:
+        print(f"{path.name:22s} {load_plan(path).title}")
+    if plans:
+        print(f"(in {plans[0].parent}; run one: pytest --testplan {plans[0].name} --bench sim)")
+    return EXIT_OK
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = argparse.ArgumentParser(prog="edtest", description=__doc__.split("\n")[0])
@@ -119,6 +169,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="--bench virtual: pace on the wall clock instead of lock-step")
     p.add_argument("--report-dir", default="reports", help="where the run folder goes")
     p.add_argument("--no-pdf", action="store_true", help="HTML only (faster)")
+    p.add_argument("--flush-s", type=_positive, default=5.0,
+                   help="fsync the streamed recording at least every this much bench time, s "
+                        "(default 5)")
+    p.add_argument("--full-precision", action="store_true",
+                   help="record every channel in float64 (default: float32 where the sensors' "
+                        "resolution allows, time base and SOC in float64)")
     p.set_defaults(func=_run)
 
     p = sub.add_parser("conformance", help="test a bench's devices against docs/can.md (real time)")
@@ -138,6 +194,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("cycles", help="list the built-in driving cycles with their statistics")
     p.set_defaults(func=_cycles)
+
+    p = sub.add_parser("plans", help="list the shipped test plans")
+    p.set_defaults(func=_plans)
+
+    p = sub.add_parser("report", help="write the report of a run folder, complete or not")
+    p.add_argument("run_dir", help="the run folder (reports/<plan>-<timestamp>)")
+    p.add_argument("--no-pdf", action="store_true", help="HTML only (faster)")
+    p.set_defaults(func=_report)
+
+    p = sub.add_parser("resume", help="continue an interrupted run from its last completed cycle")
+    p.add_argument("run_dir", help="the run folder of the interrupted run")
+    p.add_argument("--bench", default=None, help="must be the run's bench (default: the run's)")
+    p.add_argument("--no-pdf", action="store_true", help="HTML only (faster)")
+    p.set_defaults(func=_resume)
 
     p = sub.add_parser("plugins", help="list the installed benches, check types and battery models")
     p.set_defaults(func=_plugins)

@@ -52,6 +52,7 @@ from edtest.session import (
     summary_lines,
     write_comparison_report,
 )
+from edtest.shipped import resolve_plan_path
 
 _PLANS = pytest.StashKey[dict]()  # resolved plan path -> Plan
 _RUNS = pytest.StashKey[dict]()  # (resolved plan path, system) -> PlanRun
@@ -84,8 +85,8 @@ def pytest_configure(config: pytest.Config) -> None:
     errors: list[str] = []
     base = Path(config.invocation_params.dir)
     for text in _plan_files(wanted, base):
-        shown = Path(text)  # as written, so that messages name the file the way the user did
-        path = shown if shown.is_absolute() else base / shown
+        path = resolve_plan_path(text, base)  # a bare name: testplans/<name> (design card)
+        shown = Path(text) if path == base / text else path  # messages name it as the user did
         if not path.is_file():
             errors.append(f"--testplan {text}: file not found ({path})")
             continue

@@ -26,6 +26,8 @@ if TYPE_CHECKING:
     from edtest.params import TestSetup
     from edtest.plan import Plan
     from edtest.record import RunRecord
+    from edtest.run.recorder import ResumePoint
+    from edtest.run.stream import RunStream, StreamOptions
 
 #: ``progress(cycle_index, soc, elapsed_s, eta_s)``, called between chunks of the run.
 ProgressFn = Callable[[int, float, float, float], None]
@@ -102,28 +104,33 @@ def option_errors(bench: BenchOptions, report_dir: Path | None, *,
 
 
 def run_on_bench(bench: BenchOptions, setup: TestSetup, *, meta: dict[str, Any],
-                 progress: ProgressFn | None, log_dir: Path | None = None) -> RunRecord:
+                 progress: ProgressFn | None, log_dir: Path | None = None,
+                 stream: RunStream | None = None, resume: ResumePoint | None = None) -> RunRecord:
     """Open the bench for ``setup`` and run the test on it; returns the RunRecord.
 
     A CAN bench logs its traffic into ``log_dir`` (the report then moves the log into the run
-    folder); ``None``: a temporary folder.
+    folder); ``None``: a temporary folder. ``stream``: the run folder's streamed recording;
+    ``resume``: continue an interrupted run (:func:`edtest.runfolder.resume_run`).
     """
     from edtest.bench.factory import open_bench
     from edtest.run.runner import run_test
 
     with open_bench(bench.spec, setup, log_dir=log_dir, profile=bench.profile,
                     realtime=bench.realtime) as opened:
-        return run_test(setup, opened, meta=meta, progress=progress)
+        return run_test(setup, opened, meta=meta, progress=progress, stream=stream, resume=resume)
 
 
 def execute_plan(plan: Plan, system: str | None, *, bench: BenchOptions, report_root: Path | None,
-                 pdf: bool = True, progress: ProgressFn | None = None) -> PlanRun:
+                 pdf: bool = True, progress: ProgressFn | None = None,
+                 recording: StreamOptions | None = None) -> PlanRun:
     """Run ``plan`` (drive system ``system`` of a comparison plan) on a bench, check, report.
 
     Parameters
     ----------
     report_root
         Folder under which the run folder is written; ``None``: no report.
+    recording
+        :class:`edtest.run.stream.StreamOptions` (flush interval, precision); None: defaults.
 
     Raises
     ------
@@ -134,13 +141,16 @@ def execute_plan(plan: Plan, system: str | None, *, bench: BenchOptions, report_
 
     with stop_signals_handled():  # SIGINT/SIGTERM/SIGHUP: the safe stop, the record kept
         return _execute_plan(plan, system, bench=bench, report_root=report_root, pdf=pdf,
-                             progress=progress)
+                             progress=progress, recording=recording)
 
 
 def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_root: Path | None,
-                  pdf: bool, progress: ProgressFn | None) -> PlanRun:
-    from edtest.metrics.core import compute_metrics
+                  pdf: bool, progress: ProgressFn | None,
+                  recording: StreamOptions | None) -> PlanRun:
+    from edtest import runfolder
+    from edtest.run.stream import StreamOptions
 
+    recording = recording or StreamOptions()
     run = PlanRun(plan, system, bench)
     if plan.kind == "characterisation":
         from edtest.session_characterisation import execute_characterisation
@@ -151,42 +161,66 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
     setup = plan.to_setup(system)
     # one staging folder per process: parallel sessions (pytest -n) never remove another's
     staging = None if report_root is None else report_root / f"can-logs-{os.getpid()}"
+    folder = stream = None
+    if report_root is not None:  # the run folder first: the run streams its data into it
+        folder, stream = runfolder.start(plan, system, bench, report_root, recording)
+    stream_error = ""
     try:
         record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
-                              log_dir=staging)
+                              log_dir=staging, stream=stream)
         run.record = record
     except BenchConnectionError:
+        if folder is not None and stream is not None:
+            runfolder.close_stream(stream)
+            runfolder.remove_unstarted(folder)
+            stream = None
         raise
     except (Exception, KeyboardInterrupt) as error:  # noqa: BLE001 - kept, so the checks fail
         run.error = error if isinstance(error, Exception) else RunAborted(_signal_text(error))
         return run
-    from edtest.report.identity import cycles_text
-
+    finally:
+        if stream is not None:
+            stream_error = runfolder.close_stream(stream)
+    if stream_error:  # the run's own record is whole: the report says what the stream lost
+        record.extras["stream_error"] = stream_error
+    record.meta["full_precision"] = recording.full_precision
     try:
-        with _phase(progress, "metrics", done=cycles_text(record, soc=True)):
-            run.metrics = compute_metrics(record, **_segment_weighting(
-                setup.cycle, plan.cycle.vehicle_class))
-        if plan.control.compare_without_preview and not record.stop.aborted:
-            with _phase(progress, "comparison cycle without preview"):
-                _baseline_without_preview(run, record, setup, progress)
-        with _phase(progress, "checks"):
-            run.results = run_checks(plan, record, run.metrics)
+        check_and_measure(run, setup, progress)
     except KeyboardInterrupt as interrupt:  # after the run: keep the record, say so, no checks
         run.error = RunAborted(f"{_signal_text(interrupt)} while computing the metrics and checks "
                                f"(the run itself ended: {record.stop.message})")
         _mark_aborted(run, interrupt, "metrics")
         return run
-    if report_root is None:
+    if folder is None:
         run.report_error = "not written (--no-report)"
     else:
         with _phase(progress, "report"):
-            _write_report(run, record, report_root, pdf)
+            _write_report(run, folder.parent, pdf, folder)
+        if run.report is not None:
+            runfolder.finished(folder, record)
         try:  # the CAN log was moved into the run folder: drop the emptied staging folder
             if staging is not None:
                 staging.rmdir()
         except OSError:
             pass
     return run
+
+
+def check_and_measure(run: PlanRun, setup: TestSetup, progress: ProgressFn | None = None) -> None:
+    """The metrics (with the no-preview baseline when the plan asks) and checks of a run."""
+    from edtest.metrics.core import compute_metrics
+    from edtest.report.identity import cycles_text
+
+    plan, record = run.plan, run.record
+    assert record is not None
+    with _phase(progress, "metrics", done=cycles_text(record, soc=True)):
+        run.metrics = compute_metrics(record, **_segment_weighting(setup.cycle,
+                                                                   plan.cycle.vehicle_class))
+    if plan.control.compare_without_preview and not record.stop.aborted:
+        with _phase(progress, "comparison cycle without preview"):
+            _baseline_without_preview(run, record, setup, progress)
+    with _phase(progress, "checks"):
+        run.results = run_checks(plan, record, run.metrics)
 
 
 def _baseline_without_preview(run: PlanRun, record: RunRecord, setup: TestSetup,
@@ -234,12 +268,16 @@ def _segment_weighting(cycle: str, vehicle_class: str | None) -> dict[str, Any]:
     return {"segments": segments, "segment_weights": segment_weights(builtin.name, vehicle_class)}
 
 
-def _write_report(run: PlanRun, record: RunRecord, report_root: Path, pdf: bool) -> None:
+def _write_report(run: PlanRun, report_root: Path, pdf: bool, folder: Path | None = None) -> None:
     from edtest.report import write_run_folder
 
+    assert run.record is not None
+
     try:
-        run.report = write_run_folder(record, run.metrics, run.results, plan_path=run.plan.path,
-                                      plan_text=run.plan.text, out_root=report_root, pdf=pdf)
+        run.report = write_run_folder(run.record, run.metrics, run.results, plan_path=run.plan.path,
+                                      plan_text=run.plan.text,
+                                      out_root=report_root if folder is None else folder.parent,
+                                      name=None if folder is None else folder.name, pdf=pdf)
     except Exception as error:  # noqa: BLE001 - a report failure is shown, never hidden
         run.report_error = f"NOT WRITTEN: {type(error).__name__}: {error}"
         run.report_failed = True
@@ -473,7 +511,7 @@ class SessionOutcome:
 
 def run_plan_file(path: Path, *, bench: BenchOptions = BenchOptions(),
                   report_dir: Path | None = Path("reports"), pdf: bool = True,
-                  progress_stream: TextIO = sys.stderr) -> SessionOutcome:
+                  progress_stream: TextIO = sys.stderr, recording: Any = None) -> SessionOutcome:
     """``edtest run PLAN``: every drive system of the plan on the bench, checked and reported."""
     from edtest.plan import load_plan
 
@@ -490,6 +528,7 @@ def run_plan_file(path: Path, *, bench: BenchOptions = BenchOptions(),
                                 plan.to_setup(system), write, tty)
         try:
             runs.append(execute_plan(plan, system, bench=bench, report_root=report_dir,
+                                     recording=recording,
                                      pdf=pdf, progress=progress))
         finally:
             progress.close()

@@ -68,6 +68,15 @@ class Bench(ABC):
         """Backend-specific results the run keeps in ``RunRecord.extras`` (default: none)."""
         return {}
 
+    def snapshot(self) -> dict[str, Any] | None:
+        """The bench's own state to resume a run from (None: a physical bench, which restarts
+        from rest; the run journal keeps what :meth:`restore` takes)."""
+        return None
+
+    def restore(self, state: dict[str, Any] | None) -> bool:
+        """Put the bench back into a :meth:`snapshot`; False when it has no such state."""
+        return False
+
     def begin_phase(self, name: str) -> None:
         """A run phase (``"torque_step"``, ``"cycles"``) starts with the next step; a bench that
         writes times into its messages writes them on that phase's clock (default: nothing)."""

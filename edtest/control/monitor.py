@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba.extending import register_jitable
 
-from edtest.constants import PCT_PER_UNIT
+from edtest.constants import M_PER_KM, PCT_PER_UNIT
 from edtest.params import Limits
 from edtest.record import STOP_TEXT, StopCode
 from edtest.slots import Layout
@@ -29,8 +29,10 @@ from edtest.vectors import (
     MEAS_FEEDBACK_AGE_S,
     MEAS_INVERTER_TEMP_C,
     MEAS_SPEED_RPM,
+    MEAS_STATUS_BITS,
     MEAS_TORQUE_NM,
     MEAS_WINDING_TEMP_C,
+    STATUS_STOP_REQUEST,
 )
 
 #: The limit vector (``ControlConstants.limits``): the float fields of Limits, in order.
@@ -104,12 +106,17 @@ def monitor_step(meas: np.ndarray, lim: np.ndarray) -> tuple[int, float, float]:
 STOP_SOC = int(StopCode.SOC_THRESHOLD)
 STOP_TIME = int(StopCode.MAX_TIME)
 STOP_CYCLES = int(StopCode.MAX_CYCLES)
+STOP_TRACE = int(StopCode.TRACE_LOST)
+STOP_REQUEST = int(StopCode.STOP_REQUESTED)
+STOP_DISTANCE = int(StopCode.MAX_DISTANCE)
 
 
 @register_jitable
 def stop_rule(meas: np.ndarray, lim: np.ndarray, soc: float, soc_threshold: float, t_s: float,
               dt_s: float, max_time_s: float, steps_done: float,
-              cycles_end_step: float) -> tuple[int, float, float]:
+              cycles_end_step: float, stop_on_request: float = 1.0, off_trace_s: float = 0.0,
+              trace_lost_s: float = math.inf, distance_m: float = 0.0,
+              max_distance_m: float = math.inf) -> tuple[int, float, float]:
     """Every stop rule of a run, in order, for the step about to be recorded.
 
     The first rule that holds decides: a limit or fault (:func:`monitor_step`, safety first),
@@ -134,6 +141,14 @@ def stop_rule(meas: np.ndarray, lim: np.ndarray, soc: float, soc_threshold: floa
         Control steps done when this one is recorded (this one included).
     cycles_end_step
         The step count at which the plan's cycle count is driven (inf: no count).
+    stop_on_request
+        1: a stop request of the battery simulator or the EDS (status bit
+        ``STATUS_STOP_REQUEST`` in ``meas``) ends the test; 0: it is only recorded.
+    off_trace_s, trace_lost_s
+        Time the measured speed has been off the trace's tolerance band in a row, and the time
+        after which the trace counts as lost (inf: never), s.
+    distance_m, max_distance_m
+        Distance driven (measured speed integrated) and the plan's distance (inf: none), m.
 
     Returns
     -------
@@ -149,13 +164,21 @@ def stop_rule(meas: np.ndarray, lim: np.ndarray, soc: float, soc_threshold: floa
         return STOP_TIME, t_s + dt_s, max_time_s
     if steps_done >= cycles_end_step:
         return STOP_CYCLES, steps_done, cycles_end_step
+    # the standard break-off criteria of range tests beside the paper's SOC threshold
+    if stop_on_request != 0.0 and (int(meas[MEAS_STATUS_BITS]) & STATUS_STOP_REQUEST) != 0:
+        return STOP_REQUEST, meas[MEAS_STATUS_BITS], 0.0
+    if off_trace_s >= trace_lost_s * (1.0 - 1e-12):
+        return STOP_TRACE, off_trace_s, trace_lost_s
+    if distance_m >= max_distance_m:
+        return STOP_DISTANCE, distance_m / M_PER_KM, max_distance_m / M_PER_KM
     return STOP_NONE, 0.0, 0.0
 
 
 @register_jitable
 def is_limit_stop(code: int) -> bool:
     """True for a stop by a limit or fault (the bench goes to its safe state at once)."""
-    return code != STOP_NONE and code != STOP_SOC and code != STOP_TIME and code != STOP_CYCLES
+    return (code != STOP_NONE and code != STOP_SOC and code != STOP_TIME and code != STOP_CYCLES
+            and code != STOP_REQUEST and code != STOP_TRACE and code != STOP_DISTANCE)
 
 
 #: (unit, comparison) of each limit code, for the message.
@@ -168,6 +191,8 @@ _LIMIT_FORMAT: dict[StopCode, tuple[str, str]] = {
     StopCode.LIMIT_INVERTER_TEMP: ("degC", ">"),
     StopCode.COMM_TIMEOUT: ("s", ">"),
     StopCode.SOC_THRESHOLD: ("", "<="),
+    StopCode.TRACE_LOST: ("s", ">="),
+    StopCode.MAX_DISTANCE: ("km", ">="),
 }
 
 
@@ -185,7 +210,9 @@ def stop_message(code: int, value: float, limit: float, time_s: float) -> str:
             return f"{text} {where}"
         shown = abs(value) if stop in (StopCode.LIMIT_TORQUE, StopCode.LIMIT_CURRENT,
                                        StopCode.LIMIT_SPEED) else value
-        digits = 3 if unit == "s" else 1
+        digits = 3 if unit in ("s", "km") else 1
+        if stop is StopCode.TRACE_LOST:
+            return f"{text}: off the band for {shown:.2f} s {op} {limit:.2f} s {where}"
         return f"{text}: {shown:.{digits}f} {unit} {op} {limit:.{digits}f} {unit} {where}"
     if stop is StopCode.NON_FINITE:
         names = {i: (n, u) for i, n, u in _JUDGED}

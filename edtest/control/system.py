@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba.extending import register_jitable
 
-from edtest.constants import J_PER_WH
+from edtest.constants import J_PER_WH, KMH_PER_MPS, M_PER_KM
 from edtest.control.monitor import is_limit_stop, limit_vector, stop_rule
 from edtest.control.preview import (
     D_BRAKE_POWER_W,
@@ -108,6 +108,9 @@ class ControlDerived:
     pack_heat_capacity_j_per_k: float
     pack_thermal_resistance_k_per_w: float
     pack_ambient_temp_c: float
+    trace_lost_s: float  # off the trace this long in a row ends the test (inf: never)
+    max_distance_m: float  # the plan's distance (inf: none)
+    stop_on_request: float  # 1: a stop request of the battery simulator / EDS ends the test
 
 
 @dataclass(frozen=True)
@@ -126,6 +129,8 @@ class ControlVars:
     pack_temp_c: float = 25.0  # Thevenin pack temperature, degC
     # The step count at which the plan's cycle count is driven (inf: none); set by the run loop.
     cycles_end_step: float = math.inf
+    off_trace_s: float = 0.0  # measured speed off the trace's tolerance band, in a row, s
+    distance_m: float = 0.0  # measured speed integrated, m
 
 
 #: Parameter vector ``ControlConstants.p``: the float fields of ControlParams, BatteryParams (BAT_*),
@@ -218,6 +223,9 @@ def make_control(setup: TestSetup, *, mode: str | None = None) -> ControlSystem:
         capacity_j=b.capacity_wh * J_PER_WH,
         max_time_s=math.inf if term.max_time_s is None else term.max_time_s,
         kmh_per_rpm=float(vehicle_speed_kmh(1.0, setup.vehicle)),
+        trace_lost_s=math.inf if term.trace_lost_after_s is None else term.trace_lost_after_s,
+        max_distance_m=math.inf if term.max_distance_km is None else term.max_distance_km * M_PER_KM,
+        stop_on_request=1.0 if term.stop_on_request else 0.0,
         **_thevenin_slots(b))
     p = CONTROL_PARAMS.pack(control=c, battery=b, termination=term, derived=derived)
     model = ControlConstants(p, limit_vector(setup.limits), np.asarray(b.ocv_soc, dtype=np.float64),
@@ -348,8 +356,16 @@ def control_step(k: int, demand: np.ndarray, cm: ControlConstants, cs: np.ndarra
     soc = soc_step(cs[CS.SOC], u, i, dt, p[CP.CAPACITY_J])
     cs[CS.SOC] = soc
 
+    meas_kmh = meas[MEAS_SPEED_RPM] * p[CP.KMH_PER_RPM]
+    if abs(meas_kmh - demand[k, D_SPEED_KMH]) > p[CP.TRACE_TOLERANCE_KMH]:
+        cs[CS.OFF_TRACE_S] += dt
+    else:
+        cs[CS.OFF_TRACE_S] = 0.0
+    cs[CS.DISTANCE_M] += meas_kmh / KMH_PER_MPS * dt
     code, value, limit = stop_rule(meas, cm.limits, soc, p[CP.SOC_THRESHOLD], t, dt,
-                                   p[CP.MAX_TIME_S], step + 1.0, cs[CS.CYCLES_END_STEP])
+                                   p[CP.MAX_TIME_S], step + 1.0, cs[CS.CYCLES_END_STEP],
+                                   p[CP.STOP_ON_REQUEST], cs[CS.OFF_TRACE_S], p[CP.TRACE_LOST_S],
+                                   cs[CS.DISTANCE_M], p[CP.MAX_DISTANCE_M])
     limit_stop = is_limit_stop(code)
 
     speed_cmd, torque_cmd = controller_step(
@@ -376,7 +392,7 @@ def control_step(k: int, demand: np.ndarray, cm: ControlConstants, cs: np.ndarra
     row[COL_CMD_SPEED_RPM] = speed_cmd
     row[COL_CMD_TORQUE_NM] = torque_cmd
     row[COL_MEAS_SPEED_RPM] = meas[MEAS_SPEED_RPM]
-    row[COL_MEAS_SPEED_KMH] = meas[MEAS_SPEED_RPM] * p[CP.KMH_PER_RPM]
+    row[COL_MEAS_SPEED_KMH] = meas_kmh
     row[COL_MEAS_TORQUE_NM] = meas[MEAS_TORQUE_NM]
     row[COL_DC_VOLTAGE_V] = u
     row[COL_DC_CURRENT_A] = i

@@ -17,6 +17,7 @@ import mmap
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -34,6 +35,16 @@ CHUNK_WALL_S = 0.25
 
 #: progress(cycle_index, soc, elapsed_s, eta_s): called between chunks; eta_s may be NaN.
 Progress = Callable[[int, float, float, float], None]
+
+
+class LoopSink(Protocol):
+    """Where the loop hands its rows as it goes (``edtest.run.recorder.StreamSink``)."""
+
+    def rows(self, rows: np.ndarray) -> None:
+        """Rows just recorded (a view; copy what you keep)."""
+
+    def cycle_end(self, next_cycle: int, control: ControlSystem) -> None:
+        """A cycle was driven to its end; ``next_cycle`` is the index of the next one."""
 
 
 def _alloc_rows(n_rows: int, *, populate_pages: bool = True) -> np.ndarray:
@@ -157,7 +168,8 @@ def initial_recording(n_cycle: int, termination: Termination) -> Recording:
 def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, lookahead: int,
                  termination: Termination, *, chunk_steps: int,
                  progress: Progress | None = None,
-                 recording: Recording | None = None) -> LoopResult:
+                 recording: Recording | None = None, sink: LoopSink | None = None,
+                 first_cycle: int = 0) -> LoopResult:
     """Repeat one cycle's demand block on ``bench`` until a stop.
 
     Parameters
@@ -182,7 +194,13 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
     progress
         Called between chunks as ``progress(cycle_index, soc, elapsed_s, eta_s)``.
     recording
-        Where the rows go (see :func:`initial_recording`); a new one when not given.
+        Where the rows go (see :func:`initial_recording`); a new one when not given. A resumed
+        run's recording holds the rows up to ``first_cycle`` already.
+    sink
+        Also given every row as it is recorded, and told of each cycle's end (the stream to the
+        run folder, :mod:`edtest.run.recorder`).
+    first_cycle
+        Index of the first cycle to drive (a resumed run: the cycle after the last completed).
     """
     n_cycle = int(cycle_block.shape[0])
     reps = 1 + (lookahead + n_cycle - 1) // n_cycle
@@ -192,15 +210,16 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
     rec = recording if recording is not None else initial_recording(n_cycle, termination)
     t0 = time.perf_counter()
     step0 = control.step
-    cycle = 0
+    n0 = streamed = rec.n
+    cycle = first_cycle
     code = 0
     k0 = 0
     chunk = max(1, chunk_steps)
     stop_value = stop_limit = 0.0
     message = ""
     # the cycle count is one of the stop rules the control step decides (control.monitor.stop_rule)
-    control.state[CS.CYCLES_END_STEP] = (math.inf if termination.max_cycles is None
-                                         else step0 + termination.max_cycles * n_cycle)
+    control.state[CS.CYCLES_END_STEP] = (math.inf if termination.max_cycles is None else
+                                         step0 + (termination.max_cycles - first_cycle) * n_cycle)
     try:
         while code == 0:
             control.cycle_index = cycle
@@ -222,6 +241,9 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
                     steps, code = control.step - before, int(StopCode.ERROR)
                     message = f"{STOP_TEXT[StopCode.ERROR]}: {type(error).__name__}: {error}"
                 rec.commit(steps)
+                if sink is not None:
+                    sink.rows(out[:steps])
+                    streamed = rec.n
                 k0 += steps
                 wall_per_step = (time.perf_counter() - t_chunk) / max(steps, 1)
                 if wall_per_step * chunk < CHUNK_WALL_S:  # a fast bench: longer chunks
@@ -236,13 +258,17 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
                 stop_limit = float(control.state[CS.STOP_LIMIT])
                 break
             cycle += 1
+            if sink is not None:
+                sink.cycle_end(cycle, control)
             faster_than_real_time = wall_per_step < 0.1 * dt  # measured: the bench waits on no one
-            _size_for_rest(rec, n_cycle, cycle, soc0, control.soc, termination,
+            _size_for_rest(rec, n_cycle, cycle - first_cycle, soc0, control.soc, termination,
                            populate_pages=faster_than_real_time)
     except KeyboardInterrupt as interrupt:
         code = int(StopCode.INTERRUPTED)
-        rec.n = min(control.step - step0, rec.capacity)  # every row written counted a step
+        rec.n = min(n0 + control.step - step0, rec.capacity)  # every row written counted a step
         message = _interrupted(interrupt, max(control.step - 1, 0) * dt)
+        if sink is not None and rec.n > streamed:
+            sink.rows(rec.data()[streamed:])
     stop_time = max(control.step - 1, 0) * dt
     if int(control.state[CS.STOP_CODE]) == code and code != 0 and not message:
         message = stop_message(code, stop_value, stop_limit, stop_time)
