@@ -26,7 +26,8 @@ def _only_jitter_not_judged(report) -> None:
 
 
 def test_the_shipped_emulator_conforms_through_the_pytest_items(pytester: pytest.Pytester) -> None:
-    result = pytester.runpytest("--conformance", "--bench", "virtual", "-p", "no:cacheprovider", "-rs")
+    # in a subprocess: an in-process run would drop the compiled modules it imported (contourpy)
+    result = pytester.runpytest_subprocess("--conformance", "--bench", "virtual", "-p", "no:cacheprovider", "-rs")
     outcomes = result.parseoutcomes()
     assert outcomes.get("failed", 0) == 0, result.stdout.str()
     assert outcomes.get("passed", 0) + outcomes.get("skipped", 0) == 68
