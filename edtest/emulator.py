@@ -127,7 +127,8 @@ class BenchEmulator:
         self.timeout_s = min(setup.limits.feedback_timeout_s,
                              self.profile.feedback_timeout_s or math.inf)
         self._prepared = prepared_command(setup)
-        self.model, self.state = make_plant(setup.eds, setup.dyno, setup.delays, self.dt_s, self._prepared)
+        self.model, self.state = make_plant(setup.eds, setup.dyno, setup.delays, self.dt_s, self._prepared,
+                                            setup.bench_plant)
         self.meas = np.zeros(N_MEAS)
         self.meas[MEAS_DC_VOLTAGE_V] = self._prepared[CMD_BAT_VOLTAGE_V]
         self.meas[MEAS_WINDING_TEMP_C] = self.meas[MEAS_INVERTER_TEMP_C] = setup.eds.initial_temp_c

@@ -145,7 +145,8 @@ def _baseline_without_preview(run: PlanRun, setup: Any, progress: ProgressFn | N
 
     if setup.control.mode == "none":
         return
-    base_setup = replace(setup, control=replace(setup.control, mode="none"), torque_step=None,
+    base_setup = replace(setup, control=replace(setup.control, mode="none", latency="given"),
+                         torque_step=None,
                          termination=replace(setup.termination, max_cycles=1))
     try:
         base = run_on_bench(run.bench, base_setup, meta=run.plan.meta(run.system),

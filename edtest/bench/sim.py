@@ -117,7 +117,7 @@ class SimBench(Bench):
         self.dt_s = setup.control.dt_s
         prepared = make_control(setup).prepared_command()
         self.model, self.state = make_plant(setup.eds, setup.dyno, setup.delays, self.dt_s,
-                                            prepared)
+                                            prepared, setup.bench_plant)
         self.seed = setup.delays.seed
         self.stop_reason: str | None = None
         self._meas = np.zeros(N_MEAS, dtype=np.float64)

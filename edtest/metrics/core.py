@@ -55,6 +55,12 @@ j2951_rmsse_kmh                     km/h        SAE J2951 RMS speed error (10 Hz
 torque_fluctuation_rms_nm           N*m         RMS torque ripple where the command is steady
                                                 [dynamics]
 torque_fluctuation_pp_nm            N*m         peak-to-peak of that ripple
+demand_unfulfilled_s                s           time the EDS did not deliver the demand [fulfilment]
+demand_unfulfilled_pct              %           that time's share of the run
+demand_unfulfilled_energy_pct       %           share of the demanded energy in those samples
+identified_speed_latency_s          s           speed-path latency identified before the run
+                                                (control.latency: identify) [run.identify]
+identified_torque_latency_s         s           torque-path latency identified before the run
 torque_t10_ms                       ms          torque step: command step to 10 % (1)
 torque_t90_ms                       ms          torque step: command step to 90 % (1)
 torque_rise_ms                      ms          torque step: t90 - t10 (1)
@@ -85,6 +91,7 @@ from edtest.metrics.energy import (
     range_to_threshold,
     soc_per_cycle,
 )
+from edtest.metrics.fulfilment import fulfilment
 from edtest.metrics.j2951 import j2951
 from edtest.metrics.limits import peaks
 from edtest.metrics.segments import weighted_consumption
@@ -99,12 +106,14 @@ from edtest.signals import (
     COL_DC_VOLTAGE_V,
     COL_DEMAND_BRAKE_POWER_W,
     COL_DEMAND_SPEED_KMH,
+    COL_DEMAND_SPEED_RPM,
     COL_DEMAND_TORQUE_NM,
     COL_INVERTER_TEMP_C,
     COL_MEAS_SPEED_KMH,
     COL_MEAS_SPEED_RPM,
     COL_MEAS_TORQUE_NM,
     COL_SOC,
+    COL_STATUS_BITS,
     COL_TIME_S,
     COL_WINDING_TEMP_C,
 )
@@ -114,7 +123,7 @@ USED_COLUMNS = (
     COL_TIME_S, COL_CYCLE_INDEX, COL_CYCLE_TIME_S, COL_DEMAND_SPEED_KMH, COL_DEMAND_TORQUE_NM,
     COL_DEMAND_BRAKE_POWER_W, COL_CMD_TORQUE_NM, COL_MEAS_SPEED_RPM, COL_MEAS_SPEED_KMH,
     COL_MEAS_TORQUE_NM, COL_DC_VOLTAGE_V, COL_DC_CURRENT_A, COL_DC_POWER_W, COL_SOC,
-    COL_WINDING_TEMP_C, COL_INVERTER_TEMP_C,
+    COL_WINDING_TEMP_C, COL_INVERTER_TEMP_C, COL_DEMAND_SPEED_RPM, COL_STATUS_BITS,
 )
 
 
@@ -161,6 +170,8 @@ def compute_metrics(
     _limits(m, record, cols)
     _drive_quality(m, record, cols)
     _dynamics(m, record, cols)
+    _fulfilment(m, record, cols)
+    _identification(m, record)
     return m
 
 
@@ -287,3 +298,27 @@ def _dynamics(m: dict[str, Metric], record: RunRecord, cols: Columns) -> None:
     _put(m, "torque_t90_ms", step.t90_ms, "ms", f"{label}: command step to 90 %", step.reason)
     _put(m, "torque_rise_ms", step.rise_ms, "ms", f"{label}: rise time t90 - t10", step.reason)
     _put(m, "torque_overshoot_pct", step.overshoot_pct, "%", f"{label}: overshoot", step.reason)
+
+
+def _fulfilment(m: dict[str, Metric], record: RunRecord, cols: Columns) -> None:
+    f = fulfilment(cols[COL_DEMAND_TORQUE_NM], cols[COL_DEMAND_SPEED_RPM],
+                   cols[COL_MEAS_TORQUE_NM], cols[COL_STATUS_BITS], record.dt_s)
+    _put(m, "demand_unfulfilled_s", f.unfulfilled_s, "s",
+         "time the EDS did not deliver the demanded torque (limits, lasting deviation)", f.reason)
+    _put(m, "demand_unfulfilled_pct", f.unfulfilled_pct, "%",
+         "share of the run with an unfulfilled torque demand", f.reason)
+    _put(m, "demand_unfulfilled_energy_pct", f.energy_pct, "%",
+         "share of the demanded mechanical energy in unfulfilled samples", f.reason)
+
+
+def _identification(m: dict[str, Metric], record: RunRecord) -> None:
+    ident = record.extras.get("latency_identification")
+    if not ident:
+        return
+    for path in ("speed", "torque"):
+        fit = ident[path]
+        _put(m, f"identified_{path}_latency_s", fit["latency_s"], "s",
+             f"{path}-path latency identified before the run (controller 'none' over "
+             f"{ident['excitation_s']:g} s of the cycle)")
+        _put(m, f"identified_{path}_latency_uncertainty_s", fit["uncertainty_s"], "s",
+             f"standard error of the identified {path}-path latency", "too few moving segments")

@@ -199,13 +199,30 @@ class ControlModel(Section):
 
     mode: Literal["preview", "none"]
     step_s: Annotated[float, Field(gt=0, le=1)] = Field(description="control step, s")
-    speed_latency_s: NonNegative = Field(description="estimated speed-path loop latency, s")
-    torque_latency_s: NonNegative = Field(description="estimated torque-path loop latency, s")
+    latency: Literal["given", "identify"] = Field(
+        "given", description="'identify': measure both latencies on the bench before the cycles "
+        "(edtest.run.identify) instead of giving speed_latency_s / torque_latency_s")
+    identify_s: Positive = Field(300.0, description="excitation for 'identify': the cycle's "
+                                 "first seconds without preview, s")
+    speed_latency_s: NonNegative | None = Field(
+        None, description="estimated speed-path loop latency, s (latency: given)")
+    torque_latency_s: NonNegative | None = Field(
+        None, description="estimated torque-path loop latency, s (latency: given)")
     speed_feedback_gain: NonNegative
     torque_feedback_gain: NonNegative
     compare_without_preview: bool = Field(
         False, description="also drive one cycle with controller 'none' on the same bench, for "
         "the report's preview-against-no-preview figure and figures (one more cycle of bench time)")
+
+    @model_validator(mode="after")
+    def _latency_source(self) -> "ControlModel":
+        given = [self.speed_latency_s is not None, self.torque_latency_s is not None]
+        if self.latency == "given" and not all(given):
+            raise ValueError("give speed_latency_s and torque_latency_s, or latency: identify")
+        if self.latency == "identify" and any(given):
+            raise ValueError("latency: identify measures speed_latency_s and torque_latency_s; "
+                             "leave them out (or use latency: given)")
+        return self
 
 
 class DynoModel(Section):
@@ -227,6 +244,16 @@ class PlantModel(Section):
     jitter_s: NonNegative
     seed: Annotated[int, Field(ge=0)] = 1
     dyno: DynoModel
+    model: Literal["ideal", "realistic"] = Field(
+        "realistic", description="'realistic': PI dyno loop, two-mass shaft, sensors, EDS ripple "
+        "and no-load losses (edtest.plant.realistic); 'ideal': exact first-order loops")
+    substep_s: Annotated[float, Field(gt=0, le=0.01)] = Field(
+        0.001, description="sub-step of the realistic plant's mechanics and sensors, s")
+    drive: "DynoDriveModel" = Field(default_factory=lambda: DynoDriveModel())
+    shaft: "ShaftModel" = Field(default_factory=lambda: ShaftModel())
+    sensors: "SensorsModel" = Field(default_factory=lambda: SensorsModel())
+    eds_losses: "EdsLossesModel" = Field(
+        default_factory=lambda: EdsLossesModel())
 
 
 class TerminationModel(Section):
@@ -318,3 +345,14 @@ class SystemModel(Section):
     label: str = ""
     eds: EdsModel
     control: ControlModel
+
+
+# The realistic plant's sub-sections live in their own module (it builds on Section above).
+from edtest.plan.plant_sections import (  # noqa: E402
+    DynoDriveModel,
+    EdsLossesModel,
+    SensorsModel,
+    ShaftModel,
+)
+
+PlantModel.model_rebuild()

@@ -14,13 +14,18 @@ from edtest.constants import J_PER_KWH, J_PER_WH, MS_PER_S, PCT_PER_UNIT, W_PER_
 from edtest.params import (
     BatteryParams,
     BenchDelays,
+    BenchPlantParams,
     Coastdown,
     ControlParams,
     ConversionParams,
+    DynoDriveParams,
     DynoParams,
+    EdsLossParams,
     EdsParams,
     GradeProfile,
     Limits,
+    SensorParams,
+    ShaftParams,
     TestSetup,
     Termination,
     TorqueStep,
@@ -33,6 +38,7 @@ from edtest.plan.sections import (
     EdsModel,
     VehicleModel,
 )
+from edtest.plan.sections import PlantModel as PlantSection
 
 if TYPE_CHECKING:
     from edtest.plan.model import Plan
@@ -122,6 +128,17 @@ def battery_params(battery: BatteryModel) -> BatteryParams:
     )
 
 
+def bench_plant_params(plant: "PlantSection") -> BenchPlantParams:
+    """Which simulated plant, and the realistic plant's parameters (units as in the plan)."""
+    return BenchPlantParams(
+        model=plant.model, substep_s=plant.substep_s,
+        drive=DynoDriveParams(**plant.drive.model_dump()),
+        shaft=ShaftParams(**plant.shaft.model_dump()),
+        sensors=SensorParams(**plant.sensors.model_dump()),
+        eds=EdsLossParams(**plant.eds_losses.model_dump()),
+    )
+
+
 def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup:
     """The whole :class:`~edtest.params.TestSetup` of a plan, for one drive system."""
     c, p, d = control, plan.plant, plan.plant.dyno
@@ -139,10 +156,12 @@ def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup
         delays=BenchDelays(command_delay_s=p.command_delay_s,
                            measurement_delay_s=p.measurement_delay_s, jitter_s=p.jitter_s,
                            seed=p.seed),
-        control=ControlParams(mode=c.mode, dt_s=c.step_s, speed_latency_s=c.speed_latency_s,
-                              torque_latency_s=c.torque_latency_s,
+        control=ControlParams(mode=c.mode, dt_s=c.step_s,
+                              speed_latency_s=c.speed_latency_s or 0.0,
+                              torque_latency_s=c.torque_latency_s or 0.0,
                               speed_feedback_gain=c.speed_feedback_gain,
-                              torque_feedback_gain=c.torque_feedback_gain),
+                              torque_feedback_gain=c.torque_feedback_gain,
+                              latency=c.latency, identify_s=c.identify_s),
         limits=Limits(max_speed_rpm=lim.max_speed_rpm, max_torque_nm=lim.max_torque_nm,
                       max_current_a=lim.max_current_a, min_voltage_v=lim.min_voltage_v,
                       max_winding_temp_c=lim.max_winding_temp_c,
@@ -150,6 +169,7 @@ def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup
                       feedback_timeout_s=lim.feedback_timeout_s),
         termination=Termination(soc_threshold=t.soc_threshold_pct / PCT_PER_UNIT,
                                 max_cycles=t.max_cycles, max_time_s=t.max_time_s),
+        bench_plant=bench_plant_params(p),
         torque_step=None if step is None else TorqueStep(
             speed_rpm=step.speed_rpm, from_torque_nm=step.from_torque_nm,
             to_torque_nm=step.to_torque_nm, hold_s=step.hold_s),

@@ -57,7 +57,7 @@ from edtest.bench.base import (
     STATUS_TORQUE_LIMITED,
 )
 from edtest.constants import RPM_PER_RADPS
-from edtest.params import BenchDelays, DynoParams, EdsParams
+from edtest.params import BenchDelays, BenchPlantParams, DynoParams, EdsParams
 from edtest.plant.battery import battery_sim_step
 from edtest.plant.delays import new_ring, ring_length, ring_nearest, ring_push, ring_read
 from edtest.plant.dyno import dyno_step
@@ -68,6 +68,13 @@ from edtest.plant.eds import (
     map_efficiency,
     torque_envelope,
     torque_time_constant_s,
+)
+from edtest.plant.realistic import (
+    Q_MODEL,
+    realistic_outputs,
+    realistic_params,
+    realistic_state,
+    realistic_tick,
 )
 from edtest.plant.thermal import heat_split_w, node_step
 
@@ -83,11 +90,14 @@ from edtest.plant.thermal import heat_split_w, node_step
 (X_TICK, X_SPEED_RADPS, X_TORQUE_NM, X_SHAFT_TORQUE_NM, X_DYNO_TORQUE_NM, X_WINDING_C,
  X_INVERTER_C, X_DC_VOLTAGE_V, X_DC_CURRENT_A, X_MECH_POWER_W, X_STATUS, N_X) = range(12)
 
-PlantModel = namedtuple("PlantModel", ["p", "map_speed_rpm", "map_torque_nm", "map_eta"])
-PlantModel.__doc__ = """Plant parameters: ``p`` float64[N_P] and the efficiency map arrays."""
+PlantModel = namedtuple("PlantModel", ["p", "map_speed_rpm", "map_torque_nm", "map_eta", "q"])
+PlantModel.__doc__ = """Plant parameters: ``p`` float64[N_P], the efficiency map arrays, and ``q``
+(the realistic plant's parameters, ``edtest.plant.realistic.Q_*``; Q_MODEL 0: ideal plant)."""
 
-PlantState = namedtuple("PlantState", ["x", "cmd_buf", "meas_buf", "cmd_now", "out_now"])
-PlantState.__doc__ = """Plant state: ``x`` float64[N_X], the two delay lines, two scratch rows."""
+PlantState = namedtuple("PlantState", ["x", "cmd_buf", "meas_buf", "cmd_now", "out_now", "z",
+                                       "ff_ring"])
+PlantState.__doc__ = """Plant state: ``x`` float64[N_X], the two delay lines, two scratch rows, and
+the realistic plant's state ``z`` and feedforward delay ring."""
 
 
 def plant_params(eds: EdsParams, dyno: DynoParams, delays: BenchDelays) -> np.ndarray:
@@ -121,7 +131,8 @@ def plant_params(eds: EdsParams, dyno: DynoParams, delays: BenchDelays) -> np.nd
 
 
 def make_plant(eds: EdsParams, dyno: DynoParams, delays: BenchDelays, dt_s: float,
-               prepared_cmd: np.ndarray) -> tuple[PlantModel, PlantState]:
+               prepared_cmd: np.ndarray, bench_plant: BenchPlantParams | None = None,
+               ) -> tuple[PlantModel, PlantState]:
     """A plant at rest (speed 0, torque 0, temperatures at their initial value).
 
     Parameters
@@ -133,21 +144,30 @@ def make_plant(eds: EdsParams, dyno: DynoParams, delays: BenchDelays, dt_s: floa
     prepared_cmd
         float64[N_CMD]: the command in force before t = 0 (the battery simulator already set to
         its initial state, enable 0), filling the command delay line.
+    bench_plant
+        Which plant (``model``: ideal or realistic) and the realistic plant's parameters;
+        None: the ideal plant.
     """
     speed, torque, eta = map_arrays(eds)
-    model = PlantModel(plant_params(eds, dyno, delays), speed, torque, eta)
+    q = realistic_params(bench_plant or BenchPlantParams(), eds, dyno, dt_s)
+    model = PlantModel(plant_params(eds, dyno, delays), speed, torque, eta, q)
     x = np.zeros(N_X, dtype=np.float64)
     x[X_WINDING_C] = eds.initial_temp_c
     x[X_INVERTER_C] = eds.initial_temp_c
     x[X_DC_VOLTAGE_V] = prepared_cmd[CMD_BAT_VOLTAGE_V]
+    z, ff_ring = realistic_state(q, float(prepared_cmd[CMD_BAT_VOLTAGE_V]), delays.seed)
     out = np.zeros(N_MEAS, dtype=np.float64)
     plant_outputs(x, out)
+    if q[Q_MODEL] >= 0.5:
+        realistic_outputs(z, out)
     state = PlantState(
         x,
         new_ring(ring_length(delays.command_delay_s + delays.jitter_s, dt_s), prepared_cmd),
         new_ring(ring_length(delays.measurement_delay_s + delays.jitter_s, dt_s), out),
         np.zeros(N_CMD, dtype=np.float64),
         out.copy(),
+        z,
+        ff_ring,
     )
     return model, state
 
@@ -193,6 +213,35 @@ def plant_step(m: PlantModel, s: PlantState, cmd: np.ndarray, u_cmd: float, u_me
     ring_push(s.cmd_buf, tick, cmd)
     ring_read(s.cmd_buf, tick, (p[P_CMD_DELAY_S] + u_cmd * p[P_JITTER_S]) / dt_s, c)
     enabled = c[CMD_ENABLE] >= 0.5
+    realistic = m.q[Q_MODEL] >= 0.5
+    if realistic:
+        (x[X_SPEED_RADPS], x[X_TORQUE_NM], x[X_SHAFT_TORQUE_NM], x[X_DYNO_TORQUE_NM],
+         x[X_DC_VOLTAGE_V], x[X_DC_CURRENT_A], x[X_MECH_POWER_W], x[X_STATUS], x[X_WINDING_C],
+         x[X_INVERTER_C]) = realistic_tick(
+            m.q, m.map_speed_rpm, m.map_torque_nm, m.map_eta, x[X_SPEED_RADPS], x[X_TORQUE_NM],
+            x[X_WINDING_C], x[X_INVERTER_C], s.z, s.ff_ring, c, enabled, dt_s)
+    else:
+        _ideal_tick(m, x, c, enabled, dt_s)
+    tick += 1
+    x[X_TICK] = tick
+
+    # outputs through the measurement delay line
+    y = s.out_now
+    plant_outputs(x, y)
+    if realistic:
+        realistic_outputs(s.z, y)
+    ring_push(s.meas_buf, tick, y)
+    delay_ticks = (p[P_MEAS_DELAY_S] + u_meas * p[P_JITTER_S]) / dt_s
+    ring_read(s.meas_buf, tick, delay_ticks, meas)
+    meas[MEAS_FAULT_BITS] = ring_nearest(s.meas_buf, tick, delay_ticks, MEAS_FAULT_BITS)
+    meas[MEAS_STATUS_BITS] = ring_nearest(s.meas_buf, tick, delay_ticks, MEAS_STATUS_BITS)
+    meas[MEAS_FEEDBACK_AGE_S] = delay_ticks * dt_s
+
+
+@register_jitable
+def _ideal_tick(m: PlantModel, x: np.ndarray, c: np.ndarray, enabled: bool, dt_s: float) -> None:
+    """The ideal plant's tick: exact first-order loops, rigid shaft, exact sensors."""
+    p = m.p
     status = 0
 
     # EDS torque loop: envelope at the current speed, first-order lag
@@ -252,15 +301,3 @@ def plant_step(m: PlantModel, s: PlantState, cmd: np.ndarray, u_cmd: float, u_me
     x[X_DC_CURRENT_A] = current
     x[X_MECH_POWER_W] = p_mech
     x[X_STATUS] = status
-    tick += 1
-    x[X_TICK] = tick
-
-    # outputs through the measurement delay line
-    y = s.out_now
-    plant_outputs(x, y)
-    ring_push(s.meas_buf, tick, y)
-    delay_ticks = (p[P_MEAS_DELAY_S] + u_meas * p[P_JITTER_S]) / dt_s
-    ring_read(s.meas_buf, tick, delay_ticks, meas)
-    meas[MEAS_FAULT_BITS] = ring_nearest(s.meas_buf, tick, delay_ticks, MEAS_FAULT_BITS)
-    meas[MEAS_STATUS_BITS] = ring_nearest(s.meas_buf, tick, delay_ticks, MEAS_STATUS_BITS)
-    meas[MEAS_FEEDBACK_AGE_S] = delay_ticks * dt_s

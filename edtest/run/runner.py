@@ -125,6 +125,17 @@ def run_torque_step(setup: TestSetup, bench: Bench) -> tuple[dict[str, np.ndarra
     return extras, None
 
 
+def _identify(setup: TestSetup, bench: Bench) -> tuple[TestSetup, dict[str, Any],
+                                                       StopReason | None]:
+    """Identify the latencies on the bench (``edtest.run.identify``); the setup that uses them."""
+    from edtest.run.identify import identify_latency, with_identified
+
+    ident, stop = identify_latency(setup, bench)
+    if ident is None:
+        return setup, {}, stop
+    return with_identified(setup, ident), ident.extras(), None
+
+
 def _with_bench_fault(stop: StopReason, extras: dict[str, Any]) -> StopReason:
     """The stop with the one-line detail of the fault the bench latched (``extras["bench_fault"]``
     of a CAN bench: which message, which counter, when) appended, when it is that stop's cause."""
@@ -157,9 +168,11 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
                             setup.eds)
     block = demand_block(demand)
     extras: dict[str, Any] = {}
-    control = make_control(setup)
     stop_early: StopReason | None = None
-    if setup.torque_step is not None:
+    if setup.control.latency == "identify":
+        setup, extras["latency_identification"], stop_early = _identify(setup, bench)
+    control = make_control(setup)
+    if stop_early is None and setup.torque_step is not None:
         extras["torque_step"], stop_early = run_torque_step(setup, bench)
     if stop_early is None:
         recording = initial_recording(block.shape[0], setup.termination)  # before the first step

@@ -9,7 +9,7 @@ from edtest.bench.base import Bench, CMD_ENABLE, MEAS_DC_VOLTAGE_V, N_MEAS
 from edtest.bench.sim import SimBench, build_kernel
 from edtest.control.system import make_control
 from edtest.cycles import load_cycle
-from edtest.params import TestSetup
+from edtest.params import REALISTIC_PLANT, TestSetup
 from edtest.run.runner import demand_block
 from edtest.signals import COL_MEAS_SPEED_RPM, N_CHANNELS
 from edtest.vehicle import compute_demand
@@ -42,9 +42,11 @@ def run(setup, path):
     return result, out
 
 
+@pytest.mark.parametrize("plant", ["ideal", "realistic"])
 @pytest.mark.parametrize("mode", ["preview", "none"])
-def test_compiled_kernel_and_python_path_identical(mode):
-    setup = replace(TestSetup(), control=replace(TestSetup().control, mode=mode))
+def test_compiled_kernel_and_python_path_identical(mode, plant):
+    setup = replace(TestSetup(), control=replace(TestSetup().control, mode=mode),
+                    bench_plant=replace(REALISTIC_PLANT, model=plant))
     (r1, a), (r2, b), (r3, c) = run(setup, "compiled"), run(setup, "python"), run(setup, "plain")
     assert r1 == r2 == r3 == (N, 0)
     assert np.array_equal(a, b) and np.array_equal(a, c)
@@ -75,3 +77,13 @@ def test_safe_stop_disables():
     assert bench.stop_reason == "test"
     buf = bench.state.cmd_buf
     assert buf[(bench.tick - 1) & (buf.shape[0] - 1), CMD_ENABLE] == 0.0
+
+
+def test_realistic_plant_seed_changes_noise_and_jitter_only():
+    base = replace(TestSetup(), bench_plant=REALISTIC_PLANT)
+    a = run(base, "compiled")[1]
+    again = run(base, "compiled")[1]
+    b = run(replace(base, delays=replace(base.delays, seed=2)), "compiled")[1]
+    assert np.array_equal(a, again)  # deterministic under the seed
+    assert not np.array_equal(a, b)
+    assert np.abs(a - b).max(axis=0)[COL_MEAS_SPEED_RPM] < 10.0

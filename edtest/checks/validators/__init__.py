@@ -15,9 +15,10 @@ torque_fluctuation             torque ripple where the command is steady
 temperature                    peak winding or inverter temperature
 battery_current                peak DC discharge and charge current
 dc_voltage                     DC-link voltage window
+demand_fulfilment              time and energy share where the EDS missed the torque demand
 =============================  ==============================================================
 """
 
-from edtest.checks.validators import dynamics, efficiency, energy, limits, tracking
+from edtest.checks.validators import dynamics, efficiency, energy, fulfilment, limits, tracking
 
-__all__ = ["dynamics", "efficiency", "energy", "limits", "tracking"]
+__all__ = ["dynamics", "efficiency", "energy", "fulfilment", "limits", "tracking"]

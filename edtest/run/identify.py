@@ -1,0 +1,115 @@
+"""The latency identification run: the cycle's start without preview, then the fit.
+
+``identify_latency(setup, bench)`` drives the first ``control.identify_s`` seconds of the plan's
+cycle with controller ``none`` (its own SOC bookkeeping, like the torque step), ramps the speed
+back to 0, and fits the speed and torque path latencies from the recorded commands and
+measurements (``edtest.control.identify.fit_delay``). It works on any bench: the run goes
+through ``Bench.run_block`` like the test itself. ``run_test`` calls it before the torque step
+and the cycles when the plan says ``control.latency: identify``; ``edtest identify PLAN`` runs
+it alone and prints the plan lines.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from edtest.control.identify import LatencyFit, fit_delay
+from edtest.control.preview import D_CYCLE_TIME_S, D_SPEED_KMH, D_SPEED_RPM, D_TORQUE_NM
+from edtest.control.system import make_control
+from edtest.cycles import load_cycle
+from edtest.params import Termination, TestSetup
+from edtest.run.record import StopCode, StopReason
+from edtest.signals import (
+    COL_CMD_SPEED_RPM,
+    COL_CMD_TORQUE_NM,
+    COL_MEAS_SPEED_RPM,
+    COL_MEAS_TORQUE_NM,
+    COL_STATUS_BITS,
+    COL_TIME_S,
+    N_CHANNELS,
+)
+from edtest.vehicle import compute_demand, vehicle_speed_kmh
+
+#: Ramp-down after the excitation, rpm/s, and the settling time at standstill, s.
+RAMP_RPM_PER_S = 1000.0
+SETTLE_S = 1.0
+
+
+@dataclass(frozen=True)
+class LatencyIdentification:
+    """The identification's result: both paths' fits and the excitation it used."""
+
+    speed: LatencyFit
+    torque: LatencyFit
+    excitation_s: float
+    method: str = ("the cycle's first seconds driven without preview; delay of the measurement "
+                   "behind the command by least squares (edtest.control.identify)")
+
+    def extras(self) -> dict[str, Any]:
+        """Plain data for the run record's extras (and the report)."""
+        return {"speed": asdict(self.speed), "torque": asdict(self.torque),
+                "excitation_s": self.excitation_s, "method": self.method}
+
+
+def excitation_block(setup: TestSetup) -> tuple[np.ndarray, int]:
+    """Demand rows of the excitation (cycle start + ramp to 0 + settle) and its fitted length."""
+    from edtest.run.runner import demand_block  # the runner imports this module
+
+    dt = setup.control.dt_s
+    cycle = load_cycle(setup.cycle, speed_unit=setup.cycle_speed_unit)
+    demand = compute_demand(cycle.resample(dt), setup.vehicle, setup.conversion, setup.eds)
+    block = demand_block(demand)
+    n = min(block.shape[0], max(10, int(round(setup.control.identify_s / dt))))
+    head = block[:n]
+    last_rpm = float(head[-1, D_SPEED_RPM])
+    ramp = int(math.ceil(abs(last_rpm) / RAMP_RPM_PER_S / dt)) + 1
+    tail = np.zeros((ramp + int(round(SETTLE_S / dt)), head.shape[1]))
+    tail[:ramp, D_SPEED_RPM] = np.linspace(last_rpm, 0.0, ramp + 1)[1:]
+    tail[:, D_SPEED_KMH] = vehicle_speed_kmh(tail[:, D_SPEED_RPM], setup.vehicle)
+    out = np.concatenate([head, tail])
+    out[:, D_CYCLE_TIME_S] = np.arange(out.shape[0]) * dt
+    out[n:, D_TORQUE_NM] = 0.0
+    return np.ascontiguousarray(out), n
+
+
+def identify_latency(setup: TestSetup, bench: Any, *, max_delay_s: float = 0.4
+                     ) -> tuple[LatencyIdentification | None, StopReason | None]:
+    """Run the excitation on ``bench`` and fit both latencies.
+
+    Returns the identification (None when a limit stopped the excitation) and that stop.
+    """
+    run_setup = replace(setup, termination=Termination(soc_threshold=-math.inf),
+                        control=replace(setup.control, mode="none"))
+    control = make_control(run_setup)
+    control.meas[:] = bench.exchange(control.prepared_command())
+    block, n_fit = excitation_block(setup)
+    pad = np.concatenate([block, np.repeat(block[-1:], 4, axis=0)])
+    out = np.zeros((block.shape[0], N_CHANNELS), dtype=np.float64)
+    steps, code = bench.run_block(pad, block.shape[0], control, out)
+    if code != 0:
+        t = (steps - 1) * setup.control.dt_s
+        return None, StopReason(StopCode(code), f"latency identification: "
+                                f"{StopCode(code).name} at t = {t:.2f} s", t, 0)
+    rows = out[:n_fit]
+    dt = setup.control.dt_s
+    t = rows[:, COL_TIME_S]
+    # rows where a limit acted (status bits: torque, current, power, dyno) show the limit, not
+    # the delay: left out, with a margin of the largest delay searched
+    limited = rows[:, COL_STATUS_BITS] != 0.0
+    margin = int(math.ceil(max_delay_s / dt))
+    near = np.convolve(limited.astype(float), np.ones(2 * margin + 1), mode="same") > 0.0
+    speed = fit_delay(t, rows[:, COL_CMD_SPEED_RPM], rows[:, COL_MEAS_SPEED_RPM], dt, max_delay_s,
+                      valid=~near)
+    torque = fit_delay(t, rows[:, COL_CMD_TORQUE_NM], rows[:, COL_MEAS_TORQUE_NM], dt,
+                       max_delay_s, valid=~near)
+    return LatencyIdentification(speed, torque, n_fit * dt), None
+
+
+def with_identified(setup: TestSetup, ident: LatencyIdentification) -> TestSetup:
+    """The setup with the controller's latency estimates set to the identified ones."""
+    return replace(setup, control=replace(setup.control, speed_latency_s=ident.speed.latency_s,
+                                          torque_latency_s=ident.torque.latency_s))
