@@ -1,11 +1,18 @@
-"""What preview control buys: speed tracking on the simulated bench, controller none vs preview.
+"""What preview control buys on the realistic simulated bench, with the latency it measured itself.
 
-The Table 1 bus on one CCBC cycle, with the default (nominal) plant delays of
-``edtest.params.BenchDelays`` / ``DynoParams`` / ``EdsParams``: controller ``none``, then
-``preview`` with its latency estimates matched to what the plant implies
-(``edtest.control.preview.implied_latency_s``) and 30 % too short and too long. The tracking
-error is the RMS of the measured vehicle speed minus the cycle trace at the same instant, km/h,
-over the whole cycle. The last line is one JSON object.
+The CCBC bus plan (``testplans/ccbc_bus.yaml``: the realistic plant, ``plant.model: realistic``)
+on one CCBC cycle:
+
+1. identify the speed and torque latencies on the bench (``edtest.run.identify``: the cycle's
+   first 300 s without preview, least-squares delay fit, with its uncertainty);
+2. drive one cycle with controller ``none``;
+3. drive one cycle with ``preview`` at the identified latencies, and at estimates 30 % below and
+   30 % above them (a lab whose estimate is that far off).
+
+The tracking error is the RMS of the measured vehicle speed minus the cycle trace at the same
+instant, km/h, over the whole cycle. For comparison the same is done on the ideal plant
+(``plant.model: ideal``) in the same run. Each run starts on a fresh bench. The last line is one
+JSON object.
 
     python benchmarks/preview.py
 """
@@ -13,15 +20,20 @@ over the whole cycle. The last line is one JSON object.
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from edtest.bench.sim import SimBench
-from edtest.control.preview import implied_latency_s
 from edtest.params import TestSetup, Termination
-from edtest.run.record import RunRecord
+from edtest.plan.loader import load_plan
+from edtest.record import RunRecord
+from edtest.run.identify import identify_latency
 from edtest.run.runner import run_test
+
+PLAN = Path(__file__).resolve().parent.parent / "testplans" / "ccbc_bus.yaml"
 
 
 def speed_rms_kmh(record: RunRecord) -> float:
@@ -31,48 +43,56 @@ def speed_rms_kmh(record: RunRecord) -> float:
 
 
 def one_cycle(base: TestSetup, mode: str, speed_latency_s: float, torque_latency_s: float) -> float:
-    control = replace(base.control, mode=mode, speed_latency_s=speed_latency_s,
+    control = replace(base.control, mode=mode, latency="given", speed_latency_s=speed_latency_s,
                       torque_latency_s=torque_latency_s)
-    setup = replace(base, control=control, termination=Termination(max_cycles=1))
+    setup = replace(base, control=control, termination=Termination(max_cycles=1), torque_step=None)
     with SimBench(setup) as bench:
         return speed_rms_kmh(run_test(setup, bench))
 
 
-def main() -> dict[str, float]:
-    base = TestSetup()
-    d = base.delays
-    speed_l, torque_l = implied_latency_s(base.eds, base.dyno, d)
-    print(f"plant: command delay {d.command_delay_s * 1e3:g} ms, measurement delay "
-          f"{d.measurement_delay_s * 1e3:g} ms, jitter 0..{d.jitter_s * 1e3:g} ms per path, dyno "
-          f"speed loop {base.dyno.speed_bandwidth_hz:g} Hz, EDS t90 {base.eds.torque_t90_s * 1e3:g} ms")
-    print(f"implied loop latency: speed {speed_l * 1e3:.1f} ms, torque {torque_l * 1e3:.1f} ms "
-          f"(controller defaults {base.control.speed_latency_s * 1e3:g} / "
-          f"{base.control.torque_latency_s * 1e3:g} ms)")
-    rms_none = one_cycle(base, "none", speed_l, torque_l)
-    rms_matched = one_cycle(base, "preview", speed_l, torque_l)
-    rms_short = one_cycle(base, "preview", 0.7 * speed_l, 0.7 * torque_l)
-    rms_long = one_cycle(base, "preview", 1.3 * speed_l, 1.3 * torque_l)
-    rms_mismatch = max(rms_short, rms_long)
+def figures(base: TestSetup) -> dict[str, float]:
+    with SimBench(base) as bench:
+        ident, stop = identify_latency(base, bench)
+    assert ident is not None, stop
+    ls, lt = ident.speed.latency_s, ident.torque.latency_s
+    rms_none = one_cycle(base, "none", ls, lt)
+    rms_id = one_cycle(base, "preview", ls, lt)
+    rms_short = one_cycle(base, "preview", 0.7 * ls, 0.7 * lt)
+    rms_long = one_cycle(base, "preview", 1.3 * ls, 1.3 * lt)
 
     def red(x: float) -> float:
         return 100.0 * (1.0 - x / rms_none)
 
-    print(f"CCBC, Table 1 bus, one cycle: speed tracking RMS (km/h of vehicle speed)")
-    print(f"  none                     {rms_none:.4f}")
-    print(f"  preview, matched         {rms_matched:.4f}  ({red(rms_matched):.1f} % less)")
-    print(f"  preview, estimate -30 %  {rms_short:.4f}  ({red(rms_short):.1f} % less)")
-    print(f"  preview, estimate +30 %  {rms_long:.4f}  ({red(rms_long):.1f} % less)")
-    result = {
-        "rms_kmh_none": rms_none,
-        "rms_kmh_preview": rms_matched,
-        "reduction_pct": red(rms_matched),
-        "rms_kmh_preview_mismatch": rms_mismatch,
-        "reduction_pct_mismatch": red(rms_mismatch),
-        "reduction_pct_minus30": red(rms_short),
-        "reduction_pct_plus30": red(rms_long),
-        "speed_latency_s": speed_l,
-        "torque_latency_s": torque_l,
+    print(f"plant {base.bench_plant.model}: identified latency speed {ls * 1e3:.1f} +/- "
+          f"{ident.speed.uncertainty_s * 1e3:.1f} ms, torque {lt * 1e3:.1f} +/- "
+          f"{ident.torque.uncertainty_s * 1e3:.1f} ms")
+    print("  speed tracking RMS over one CCBC cycle (km/h of vehicle speed)")
+    print(f"    none                           {rms_none:.4f}")
+    print(f"    preview, identified latency    {rms_id:.4f}  ({red(rms_id):.1f} % less)")
+    print(f"    preview, estimate -30 %        {rms_short:.4f}  ({red(rms_short):.1f} % less)")
+    print(f"    preview, estimate +30 %        {rms_long:.4f}  ({red(rms_long):.1f} % less)")
+    return {
+        "rms_none_kmh": rms_none,
+        "rms_preview_identified_kmh": rms_id,
+        "rms_preview_minus30_kmh": rms_short,
+        "rms_preview_plus30_kmh": rms_long,
+        "reduction_identified_pct": red(rms_id),
+        "reduction_minus30_pct": red(rms_short),
+        "reduction_plus30_pct": red(rms_long),
+        "identified_speed_latency_s": ls,
+        "identified_torque_latency_s": lt,
+        "identified_speed_latency_uncertainty_s": ident.speed.uncertainty_s,
+        "identified_torque_latency_uncertainty_s": ident.torque.uncertainty_s,
     }
+
+
+def main() -> dict[str, float]:
+    base = load_plan(PLAN).to_setup()
+    ideal = figures(replace(base, bench_plant=replace(base.bench_plant, model="ideal")))
+    result: dict[str, float | str] = {"plant_model": base.bench_plant.model}
+    result.update(figures(base))
+    result.update({f"ideal_{k}": v for k, v in ideal.items()})
+    result["load_avg_1min"] = os.getloadavg()[0]
     print(json.dumps(result))
     return result
 

@@ -94,7 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run a test plan on a bench and write its report")
     p.add_argument("plan", help="test plan YAML")
-    p.add_argument("--bench", default="sim", help="sim | virtual | can0 | <interface>:<channel>")
+    p.add_argument("--bench", default="sim",
+                   help="sim | virtual | can0 | <interface>:<channel> | NAME:ARGS of a bench plug-in")
     p.add_argument("--bench-profile", default=None,
                    help="CAN benches: bench profile YAML for your own DBC (default: the shipped one)")
     p.add_argument("--realtime", action="store_true",
@@ -112,7 +113,31 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("cycles", help="list the built-in driving cycles with their statistics")
     p.set_defaults(func=_cycles)
+
+    p = sub.add_parser("identify", help="measure the bench's speed and torque latencies and "
+                       "print the plan lines (control.speed_latency_s, torque_latency_s)")
+    p.add_argument("plan", help="test plan YAML")
+    p.add_argument("--bench", default="sim", help="as for 'run'")
+    p.add_argument("--bench-profile", default=None, help="as for 'run'")
+    p.add_argument("--system", default=None, help="comparison plans: the drive system's name")
+    p.set_defaults(func=_identify)
+
+    p = sub.add_parser("plugins", help="list the installed benches, check types and battery models")
+    p.set_defaults(func=_plugins)
     return parser
+
+
+def _identify(args: argparse.Namespace) -> int:
+    from edtest.run.identify_cli import identify_command
+
+    return identify_command(Path(args.plan), args.bench, system=args.system,
+                            profile=None if args.bench_profile is None else Path(args.bench_profile))
+
+
+def _plugins(args: argparse.Namespace) -> int:
+    from edtest.plugins import plugins_command
+
+    return plugins_command()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -128,16 +128,6 @@ road_test:
     - {point: regenerative_braking, efficiency_pct: 87.9}
 
 checks:
-  - name: demand_fulfilment
-    type: demand_fulfilment
-    description: "the EDS delivered the torque the road demanded (limits, lasting deviations)"
-    # our limits: at most 1 % of the time and 1 % of the demanded energy unfulfilled; a
-    # deviation counts beyond max(5 %, 25 N*m) for longer than 0.5 s
-    max_time_pct: 1.0
-    max_energy_pct: 1.0
-    tolerance_pct: 5.0
-    tolerance_nm: 25.0
-    window_s: 0.5
   - name: cycle_following
     type: cycle_band
     description: "speed within the standards' tolerance band (GB/T 18386: +/-2 km/h, +/-1 s)"
@@ -202,6 +192,16 @@ checks:
   - name: dc_voltage
     type: dc_voltage
     description: "DC link within the pack's 500-700 V window"
+  - name: demand_fulfilment
+    type: demand_fulfilment
+    description: "the EDS delivered the torque the road demanded (limits, lasting deviations)"
+    # our limits: at most 1 % of the time and 1 % of the demanded energy unfulfilled; a
+    # deviation counts beyond max(5 %, 25 N*m) for longer than 0.5 s
+    max_time_pct: 1.0
+    max_energy_pct: 1.0
+    tolerance_pct: 5.0
+    tolerance_nm: 25.0
+    window_s: 0.5
 
 report:
   name: ccbc_bus

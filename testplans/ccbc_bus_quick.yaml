@@ -95,16 +95,6 @@ torque_step:                   # before the cycles, for torque_response
   hold_s: 1.0
 
 checks:
-  - name: demand_fulfilment
-    type: demand_fulfilment
-    description: "the EDS delivered the torque the road demanded (limits, lasting deviations)"
-    # our limits: at most 1 % of the time and 1 % of the demanded energy unfulfilled; a
-    # deviation counts beyond max(5 %, 25 N*m) for longer than 0.5 s
-    max_time_pct: 1.0
-    max_energy_pct: 1.0
-    tolerance_pct: 5.0
-    tolerance_nm: 25.0
-    window_s: 0.5
   - name: cycle_following
     type: cycle_band
     description: "speed within the standards' tolerance band (GB/T 18386: +/-2 km/h, +/-1 s)"
@@ -147,6 +137,16 @@ checks:
     type: battery_current      # within the battery's limits (I_max 600 A, charge 400 A)
   - name: dc_voltage
     type: dc_voltage           # within the pack's 500-700 V window
+  - name: demand_fulfilment
+    type: demand_fulfilment
+    description: "the EDS delivered the torque the road demanded (limits, lasting deviations)"
+    # our limits: at most 1 % of the time and 1 % of the demanded energy unfulfilled; a
+    # deviation counts beyond max(5 %, 25 N*m) for longer than 0.5 s
+    max_time_pct: 1.0
+    max_energy_pct: 1.0
+    tolerance_pct: 5.0
+    tolerance_nm: 25.0
+    window_s: 0.5
 
 report:
   name: ccbc_bus_quick

@@ -124,16 +124,6 @@ systems:
 
 # The same checks for each system (each system's items are named after them).
 checks:
-  - name: demand_fulfilment
-    type: demand_fulfilment
-    description: "the EDS delivered the torque the road demanded (limits, lasting deviations)"
-    # our limits: at most 1 % of the time and 1 % of the demanded energy unfulfilled; a
-    # deviation counts beyond max(5 %, 25 N*m) for longer than 0.5 s
-    max_time_pct: 1.0
-    max_energy_pct: 1.0
-    tolerance_pct: 5.0
-    tolerance_nm: 25.0
-    window_s: 0.5
   - name: cycle_following
     type: cycle_band
     band_kmh: 2.0              # GB/T 18386: +/-2 km/h, +/-1 s
@@ -159,6 +149,16 @@ checks:
     type: temperature
     part: winding
     max_c: 160                 # class H insulation (180 degC) less a 20 K hot-spot allowance
+  - name: demand_fulfilment
+    type: demand_fulfilment
+    description: "the EDS delivered the torque the road demanded (limits, lasting deviations)"
+    # our limits: at most 1 % of the time and 1 % of the demanded energy unfulfilled; a
+    # deviation counts beyond max(5 %, 25 N*m) for longer than 0.5 s
+    max_time_pct: 1.0
+    max_energy_pct: 1.0
+    tolerance_pct: 5.0
+    tolerance_nm: 25.0
+    window_s: 0.5
 
 report:
   name: compare_eds

@@ -92,16 +92,6 @@ limits:
   feedback_timeout_s: 0.1
 
 checks:
-  - name: demand_fulfilment
-    type: demand_fulfilment
-    description: "the EDS delivered the torque the road demanded (limits, lasting deviations)"
-    # our limits: at most 1 % of the time and 1 % of the demanded energy unfulfilled; a
-    # deviation counts beyond max(5 %, 25 N*m) for longer than 0.5 s
-    max_time_pct: 1.0
-    max_energy_pct: 1.0
-    tolerance_pct: 5.0
-    tolerance_nm: 25.0
-    window_s: 0.5
   - name: cycle_following
     type: cycle_band
     band_kmh: 2.0              # GB/T 18386 / GB/T 27840 tolerance: +/-2 km/h, +/-1 s
@@ -135,6 +125,16 @@ checks:
     type: battery_current      # within the pack's limits (900 A discharge, 600 A charge)
   - name: dc_voltage
     type: dc_voltage           # within the pack's 500-700 V window
+  - name: demand_fulfilment
+    type: demand_fulfilment
+    description: "the EDS delivered the torque the road demanded (limits, lasting deviations)"
+    # our limits: at most 1 % of the time and 1 % of the demanded energy unfulfilled; a
+    # deviation counts beyond max(5 %, 25 N*m) for longer than 0.5 s
+    max_time_pct: 1.0
+    max_energy_pct: 1.0
+    tolerance_pct: 5.0
+    tolerance_nm: 25.0
+    window_s: 0.5
 
 report:
   name: cwtvc_truck

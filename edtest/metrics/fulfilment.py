@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from edtest.bench.base import (
+from edtest.vectors import (
     STATUS_CURRENT_LIMITED,
     STATUS_POWER_LIMITED,
     STATUS_TORQUE_LIMITED,

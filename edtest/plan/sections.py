@@ -8,11 +8,20 @@ where each comes from). :mod:`edtest.plan.setup` turns these into the plain SI d
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+import dataclasses
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from edtest.constants import G_STANDARD_MPS2
+from edtest.params import (
+    BenchDelays,
+    DynoDriveParams,
+    DynoParams,
+    EdsLossParams,
+    SensorParams,
+    ShaftParams,
+)
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
@@ -225,35 +234,47 @@ class ControlModel(Section):
         return self
 
 
-class DynoModel(Section):
-    """Dynamometer system: frequency converter + dynamometer + reduction gearbox."""
+def section_of(cls: type, name: str, **extra: Any) -> type[Section]:
+    """The plan section of a parameter dataclass: one key per field declared with ``plan_key``.
 
-    gearbox_ratio: Positive = Field(description="dyno speed / motor speed")
-    gearbox_efficiency: Fraction
-    inertia_kgm2: Positive = Field(description="referred to the motor shaft")
-    speed_bandwidth_hz: Positive
-    max_torque_nm: Positive
-    max_speed_rpm: Positive
+    Key, type, bounds, description and whether the key may be left out all come from the field
+    (:func:`edtest.params.plan_key`), so a new parameter is one field in :mod:`edtest.params`.
+    ``extra`` adds keys of the section's own (pydantic ``(type, default)`` pairs).
+    """
+    keys: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        spec = f.metadata.get("plan")
+        if spec is None:
+            continue
+        bounds = {k: v for k, v in spec.items() if k in ("gt", "ge", "lt", "le")}
+        kind = {"float": float, "int": int}[f.type if isinstance(f.type, str) else f.type.__name__]
+        info = Field(description=spec["doc"] or None, **bounds)
+        default = f.default if spec["optional"] else ...
+        keys[f.name] = (Annotated[kind, info], default)
+    keys.update(extra)
+    return create_model(name, __base__=Section, __doc__=cls.__doc__, **keys)
 
 
-class PlantModel(Section):
-    """The simulated plant's own (true) delays and the dynamometer; sim bench only."""
+#: Dynamometer system: frequency converter + dynamometer + reduction gearbox (DynoParams).
+DynoModel = section_of(DynoParams, "DynoModel")
 
-    command_delay_s: NonNegative
-    measurement_delay_s: NonNegative
-    jitter_s: NonNegative
-    seed: Annotated[int, Field(ge=0)] = 1
-    dyno: DynoModel
-    model: Literal["ideal", "realistic"] = Field(
+#: The simulated plant's own (true) delays (BenchDelays) and the dynamometer; sim bench only.
+#: The realistic plant's parts (plant.model: realistic; edtest.plant.realistic).
+DynoDriveModel = section_of(DynoDriveParams, "DynoDriveModel")
+ShaftModel = section_of(ShaftParams, "ShaftModel")
+SensorsModel = section_of(SensorParams, "SensorsModel")
+EdsLossesModel = section_of(EdsLossParams, "EdsLossesModel")
+PlantModel = section_of(
+    BenchDelays, "PlantModel", dyno=(DynoModel, ...),
+    model=(Literal["ideal", "realistic"], Field(
         "realistic", description="'realistic': PI dyno loop, two-mass shaft, sensors, EDS ripple "
-        "and no-load losses (edtest.plant.realistic); 'ideal': exact first-order loops")
-    substep_s: Annotated[float, Field(gt=0, le=0.01)] = Field(
-        0.001, description="sub-step of the realistic plant's mechanics and sensors, s")
-    drive: "DynoDriveModel" = Field(default_factory=lambda: DynoDriveModel())
-    shaft: "ShaftModel" = Field(default_factory=lambda: ShaftModel())
-    sensors: "SensorsModel" = Field(default_factory=lambda: SensorsModel())
-    eds_losses: "EdsLossesModel" = Field(
-        default_factory=lambda: EdsLossesModel())
+        "and no-load losses (edtest.plant.realistic); 'ideal': exact first-order loops")),
+    substep_s=(Annotated[float, Field(gt=0, le=0.01)], Field(
+        0.001, description="sub-step of the realistic plant's mechanics and sensors, s")),
+    drive=(DynoDriveModel, Field(default_factory=DynoDriveModel)),
+    shaft=(ShaftModel, Field(default_factory=ShaftModel)),
+    sensors=(SensorsModel, Field(default_factory=SensorsModel)),
+    eds_losses=(EdsLossesModel, Field(default_factory=EdsLossesModel)))
 
 
 class TerminationModel(Section):
@@ -345,14 +366,3 @@ class SystemModel(Section):
     label: str = ""
     eds: EdsModel
     control: ControlModel
-
-
-# The realistic plant's sub-sections live in their own module (it builds on Section above).
-from edtest.plan.plant_sections import (  # noqa: E402
-    DynoDriveModel,
-    EdsLossesModel,
-    SensorsModel,
-    ShaftModel,
-)
-
-PlantModel.model_rebuild()

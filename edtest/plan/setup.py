@@ -7,25 +7,28 @@ loader.
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, TypeVar
+
+from pydantic import BaseModel
 
 from edtest.constants import J_PER_KWH, J_PER_WH, MS_PER_S, PCT_PER_UNIT, W_PER_KW
 from edtest.params import (
+    BenchPlantParams,
+    DynoDriveParams,
+    EdsLossParams,
+    SensorParams,
+    ShaftParams,
     BatteryParams,
     BenchDelays,
-    BenchPlantParams,
     Coastdown,
     ControlParams,
     ConversionParams,
-    DynoDriveParams,
     DynoParams,
-    EdsLossParams,
     EdsParams,
     GradeProfile,
     Limits,
-    SensorParams,
-    ShaftParams,
     TestSetup,
     Termination,
     TorqueStep,
@@ -38,12 +41,18 @@ from edtest.plan.sections import (
     EdsModel,
     VehicleModel,
 )
-from edtest.plan.sections import PlantModel as PlantSection
 
 if TYPE_CHECKING:
     from edtest.plan.model import Plan
 
 WH_PER_KWH = J_PER_KWH / J_PER_WH
+R = TypeVar("R")
+
+
+def record_of(cls: type[R], section: BaseModel) -> R:
+    """The parameter record of a section generated from it (``sections.section_of``): same keys."""
+    keys = {f.name for f in dataclasses.fields(cls)} & set(type(section).model_fields)
+    return cls(**{k: getattr(section, k) for k in keys})
 
 
 def grade_rad(grade_pct: float) -> float:
@@ -128,17 +137,6 @@ def battery_params(battery: BatteryModel) -> BatteryParams:
     )
 
 
-def bench_plant_params(plant: "PlantSection") -> BenchPlantParams:
-    """Which simulated plant, and the realistic plant's parameters (units as in the plan)."""
-    return BenchPlantParams(
-        model=plant.model, substep_s=plant.substep_s,
-        drive=DynoDriveParams(**plant.drive.model_dump()),
-        shaft=ShaftParams(**plant.shaft.model_dump()),
-        sensors=SensorParams(**plant.sensors.model_dump()),
-        eds=EdsLossParams(**plant.eds_losses.model_dump()),
-    )
-
-
 def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup:
     """The whole :class:`~edtest.params.TestSetup` of a plan, for one drive system."""
     c, p, d = control, plan.plant, plan.plant.dyno
@@ -150,18 +148,18 @@ def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup
         conversion=conversion_params(plan.conversion),
         eds=eds_params(eds),
         battery=battery_params(plan.battery),
-        dyno=DynoParams(gearbox_ratio=d.gearbox_ratio, gearbox_efficiency=d.gearbox_efficiency,
-                        inertia_kgm2=d.inertia_kgm2, speed_bandwidth_hz=d.speed_bandwidth_hz,
-                        max_torque_nm=d.max_torque_nm, max_speed_rpm=d.max_speed_rpm),
-        delays=BenchDelays(command_delay_s=p.command_delay_s,
-                           measurement_delay_s=p.measurement_delay_s, jitter_s=p.jitter_s,
-                           seed=p.seed),
+        dyno=record_of(DynoParams, d),
+        delays=record_of(BenchDelays, p),
         control=ControlParams(mode=c.mode, dt_s=c.step_s,
                               speed_latency_s=c.speed_latency_s or 0.0,
                               torque_latency_s=c.torque_latency_s or 0.0,
                               speed_feedback_gain=c.speed_feedback_gain,
                               torque_feedback_gain=c.torque_feedback_gain,
                               latency=c.latency, identify_s=c.identify_s),
+        bench_plant=BenchPlantParams(
+            model=p.model, substep_s=p.substep_s, drive=record_of(DynoDriveParams, p.drive),
+            shaft=record_of(ShaftParams, p.shaft), sensors=record_of(SensorParams, p.sensors),
+            eds=record_of(EdsLossParams, p.eds_losses)),
         limits=Limits(max_speed_rpm=lim.max_speed_rpm, max_torque_nm=lim.max_torque_nm,
                       max_current_a=lim.max_current_a, min_voltage_v=lim.min_voltage_v,
                       max_winding_temp_c=lim.max_winding_temp_c,
@@ -169,7 +167,6 @@ def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup
                       feedback_timeout_s=lim.feedback_timeout_s),
         termination=Termination(soc_threshold=t.soc_threshold_pct / PCT_PER_UNIT,
                                 max_cycles=t.max_cycles, max_time_s=t.max_time_s),
-        bench_plant=bench_plant_params(p),
         torque_step=None if step is None else TorqueStep(
             speed_rpm=step.speed_rpm, from_torque_nm=step.from_torque_nm,
             to_torque_nm=step.to_torque_nm, hold_s=step.hold_s),

@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba.extending import register_jitable
 
-from edtest.bench.base import (
+from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
     CMD_BAT_RESISTANCE_OHM,

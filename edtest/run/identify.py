@@ -22,7 +22,7 @@ from edtest.control.preview import D_CYCLE_TIME_S, D_SPEED_KMH, D_SPEED_RPM, D_T
 from edtest.control.system import make_control
 from edtest.cycles import load_cycle
 from edtest.params import Termination, TestSetup
-from edtest.run.record import StopCode, StopReason
+from edtest.record import StopCode, StopReason
 from edtest.signals import (
     COL_CMD_SPEED_RPM,
     COL_CMD_TORQUE_NM,

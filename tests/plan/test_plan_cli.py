@@ -20,7 +20,7 @@ def test_validate_a_good_plan_prints_what_it_runs() -> None:
     assert "valid plan 'ccbc_bus_quick'" in text
     assert "17000 kg" in text and "battery 200 kWh" in text
     assert "stop at SOC <= 20 % or 1 cycle(s) or 3600 s" in text
-    assert "10 check(s):" in text and "torque_response" in text
+    assert "11 check(s):" in text and "torque_response" in text and "demand_fulfilment" in text
 
 
 def test_validate_a_bad_plan_prints_one_line_per_error_and_returns_4(tmp_path: Path) -> None:

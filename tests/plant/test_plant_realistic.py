@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from edtest.bench.base import (
+from edtest.vectors import (
     CMD_ENABLE,
     CMD_SPEED_RPM,
     CMD_TORQUE_NM,
@@ -17,7 +17,7 @@ from edtest.bench.base import (
 )
 from edtest.control.system import make_control
 from edtest.params import REALISTIC_PLANT, BenchDelays, TestSetup
-from edtest.plant.plant import X_SHAFT_TORQUE_NM, make_plant, plant_step
+from edtest.plant.plant import X, make_plant, plant_step
 from edtest.plant.shaft import torsional_frequency_hz
 
 NO_DELAY = BenchDelays(0.0, 0.0, 0.0)
@@ -74,7 +74,7 @@ def test_torque_step_rings_the_torsional_mode_in_the_shaft():
     cmd[CMD_ENABLE], cmd[CMD_SPEED_RPM] = 1.0, 500.0
     hold(m[0], m[1], cmd, 3.0, dt)
     cmd[CMD_TORQUE_NM] = 1000.0
-    tc = hold(m[0], m[1], cmd, 1.0, dt, keep=lambda st: st.x[X_SHAFT_TORQUE_NM])
+    tc = hold(m[0], m[1], cmd, 1.0, dt, keep=lambda st: st.x[X.SHAFT_TORQUE_NM])
     ripple = tc - np.convolve(tc, np.ones(51) / 51, mode="same")
     spec = np.abs(np.fft.rfft(ripple[100:900] * np.hanning(800)))
     freq = np.fft.rfftfreq(800, dt)
