@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from edtest.bench.sim import SimBench
-from edtest.params import TestSetup, Termination
+from edtest.params import Termination, TestSetup
 from edtest.plan.loader import load_plan
 from edtest.record import RunRecord
 from edtest.run.identify import identify_latency

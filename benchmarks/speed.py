@@ -30,7 +30,7 @@ import numpy as np
 from edtest.bench.sim import SimBench, build_kernel, compiled_kernel
 from edtest.control.system import make_control
 from edtest.cycles import load_cycle
-from edtest.params import REALISTIC_PLANT, TestSetup, Termination
+from edtest.params import REALISTIC_PLANT, Termination, TestSetup
 from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, jitter_units
 from edtest.run.runner import demand_block, run_test
 from edtest.signals import N_CHANNELS

@@ -63,7 +63,8 @@ from edtest.bench.profile import BenchProfile, load_profile
 from edtest.params import TestSetup
 from edtest.control.system import make_control
 from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
-from edtest.plant.plant import make_plant, plant_step
+from edtest.bench.sim import compiled_plant_step
+from edtest.plant.plant import make_plant
 
 Device = Literal["dyno", "eds", "bat"]
 #: The device that receives each logical command signal.
@@ -125,6 +126,7 @@ class BenchEmulator:
         self._prepared = prepared_command(setup)
         self.model, self.state = make_plant(setup.eds, setup.dyno, setup.delays, self.dt_s,
                                             self._prepared, setup.bench_plant)
+        self._plant_step = compiled_plant_step()  # plant_step, compiled (numba)
         self.meas = np.zeros(N_MEAS)
         self.meas[MEAS_DC_VOLTAGE_V] = self._prepared[CMD_BAT_VOLTAGE_V]
         self.meas[MEAS_WINDING_TEMP_C] = self.meas[MEAS_INVERTER_TEMP_C] = setup.eds.initial_temp_c
@@ -269,7 +271,8 @@ class BenchEmulator:
     def _tick_plant(self) -> None:
         u_cmd = self._jitter.at(PATH_COMMAND, self.tick)
         u_meas = self._jitter.at(PATH_MEASUREMENT, self.tick)
-        plant_step(self.model, self.state, self._plant_command(), u_cmd, u_meas, self.dt_s, self.meas)
+        self._plant_step(self.model, self.state, self._plant_command(), u_cmd, u_meas, self.dt_s,
+                         self.meas)
         self.tick += 1
         for inj in self.injections:
             if inj.kind == "device_fault" and self.time_s >= inj.at_s:

@@ -49,6 +49,12 @@ def _sim_loop(demand: np.ndarray, n_steps: int, cm, cs: np.ndarray, meas: np.nda
     return n_steps, 0
 
 
+def _plant_tick(pm, ps, cmd: np.ndarray, u_cmd: float, u_meas: float, dt_s: float,
+                meas: np.ndarray) -> None:
+    """One plant tick (``plant_step``), as its own function for ``compiled_plant_step``."""
+    plant_step(pm, ps, cmd, u_cmd, u_meas, dt_s, meas)
+
+
 def build_kernel(jit: Callable[[Callable], Callable]) -> Callable:
     """The block loop wrapped by ``jit`` (``numba.njit(cache=True)`` or the identity)."""
     return jit(_sim_loop)
@@ -93,6 +99,21 @@ def compiled_kernel() -> Callable:
         _guard_cache(kernel)
         _KERNEL = kernel
     return _KERNEL
+
+
+_PLANT_TICK: Callable | None = None
+
+
+def compiled_plant_step() -> Callable:
+    """``plant_step`` compiled on its own, for a caller that steps the plant one tick at a time
+    from Python (the CAN bench emulator): the same code as the kernel's, far faster than
+    running it uncompiled; cached on disk under the same source guard as the kernel."""
+    global _PLANT_TICK
+    if _PLANT_TICK is None:
+        tick = numba.njit(cache=True, error_model="numpy")(_plant_tick)
+        _guard_cache(tick)
+        _PLANT_TICK = tick
+    return _PLANT_TICK
 
 
 class SimBench(Bench):

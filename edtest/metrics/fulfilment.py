@@ -28,12 +28,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from edtest.constants import PCT_PER_UNIT, RPM_PER_RADPS
 from edtest.vectors import (
     STATUS_CURRENT_LIMITED,
     STATUS_POWER_LIMITED,
     STATUS_TORQUE_LIMITED,
 )
-from edtest.constants import PCT_PER_UNIT, RPM_PER_RADPS
 
 #: Defaults (our choice): 5 % of the demand or 25 N*m (1 % of the bus EDS's peak), 0.5 s.
 TOLERANCE_PCT = 5.0

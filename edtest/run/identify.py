@@ -4,7 +4,7 @@
 cycle with controller ``none`` (its own SOC bookkeeping, like the torque step), ramps the speed
 back to 0, and fits the speed and torque path latencies from the recorded commands and
 measurements (``edtest.control.identify.fit_delay``). It works on any bench: the run goes
-through ``Bench.run_block`` like the test itself. ``run_test`` calls it before the torque step
+through ``edtest.run.block.run_block`` like the test itself. ``run_test`` calls it before the torque step
 and the cycles when the plan says ``control.latency: identify``; ``edtest identify PLAN`` runs
 it alone and prints the plan lines.
 """
@@ -23,6 +23,7 @@ from edtest.control.system import make_control
 from edtest.cycles import load_cycle
 from edtest.params import Termination, TestSetup
 from edtest.record import StopCode, StopReason
+from edtest.run.block import run_block
 from edtest.signals import (
     COL_CMD_SPEED_RPM,
     COL_CMD_TORQUE_NM,
@@ -89,7 +90,7 @@ def identify_latency(setup: TestSetup, bench: Any, *, max_delay_s: float = 0.4
     block, n_fit = excitation_block(setup)
     pad = np.concatenate([block, np.repeat(block[-1:], 4, axis=0)])
     out = np.zeros((block.shape[0], N_CHANNELS), dtype=np.float64)
-    steps, code = bench.run_block(pad, block.shape[0], control, out)
+    steps, code = run_block(bench, pad, block.shape[0], control, out)
     if code != 0:
         t = (steps - 1) * setup.control.dt_s
         return None, StopReason(StopCode(code), f"latency identification: "

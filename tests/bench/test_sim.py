@@ -88,3 +88,22 @@ def test_realistic_plant_seed_changes_noise_and_jitter_only():
     assert np.array_equal(a, again)  # deterministic under the seed
     assert not np.array_equal(a, b)
     assert np.abs(a - b).max(axis=0)[COL_MEAS_SPEED_RPM] < 10.0
+
+
+def test_compiled_plant_step_is_plant_step():
+    from edtest.bench.sim import compiled_plant_step
+    from edtest.plant.plant import make_plant, plant_step
+
+    setup = replace(TestSetup(), bench_plant=REALISTIC_PLANT)
+    cmd = make_control(setup).prepared_command()
+    a = make_plant(setup.eds, setup.dyno, setup.delays, 0.01, cmd, setup.bench_plant)
+    b = make_plant(setup.eds, setup.dyno, setup.delays, 0.01, cmd, setup.bench_plant)
+    cmd = cmd.copy()
+    cmd[CMD_ENABLE], cmd[0], cmd[1] = 1.0, 800.0, 600.0
+    ma, mb = np.zeros(N_MEAS), np.zeros(N_MEAS)
+    tick = compiled_plant_step()
+    for k in range(300):
+        plant_step(a[0], a[1], cmd, 0.3, 0.7, 0.01, ma)
+        tick(b[0], b[1], cmd, 0.3, 0.7, 0.01, mb)
+        assert np.array_equal(ma, mb), k
+    assert np.array_equal(a[1].z, b[1].z)

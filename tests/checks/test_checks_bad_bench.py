@@ -57,19 +57,23 @@ def test_slow_dyno_speed_loop_fails_cycle_following(quick):
 
 @pytest.mark.slow
 def test_wrong_latency_fails_drive_quality(quick):
-    # a latency estimate of 0.6 s where the bench has ~0.05 s: the speed runs ahead of the trace
+    # a latency estimate of 1 s where the bench has ~0.05 s (another bench's figure, a wrong
+    # unit): the speed runs a second ahead of the trace. J2951's ER/DR/EER/ASCR/IWR do not see a
+    # time shift; its RMS speed error does (limit 0.8 km/h in the plan).
     base = quick.to_setup()
-    setup = replace(base, control=replace(base.control, latency="given", speed_latency_s=0.6,
-                                          torque_latency_s=0.6))
+    setup = replace(base, torque_step=None,
+                    control=replace(base.control, latency="given", speed_latency_s=1.0,
+                                    torque_latency_s=1.0))
     res, _ = verdicts(quick, setup)
     assert not res["drive_quality"].passed, res["drive_quality"].message
+    assert "RMSSE" in res["drive_quality"].message
 
 
 @pytest.mark.slow
 def test_ripply_eds_fails_torque_fluctuation(quick):
     # a current-sensor offset: ripple at the 1st electrical order, 25 % of the torque
     setup = with_plant(quick.to_setup(), eds={"ripple_a_order": 1.0, "ripple_a_pct": 25.0})
-    res, _ = verdicts(quick, setup)
+    res, _ = verdicts(quick, replace(setup, torque_step=None))
     assert not res["torque_fluctuation"].passed, res["torque_fluctuation"].message
     ideal = replace(setup, bench_plant=replace(setup.bench_plant, model="ideal"))
     res_ideal, _ = verdicts(quick, ideal)
