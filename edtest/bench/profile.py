@@ -15,6 +15,8 @@ The format (see ``default_profile.yaml`` beside this module and ``docs/can.md``)
     bitrate: 500000                  # passed to python-can (interfaces that set it)
     safe_stop: {dyno_ramp_rate_rpm_per_s: 1000, min_duration_s: 0.1, max_duration_s: 10,
                 max_hold_s: 1}
+    instruments: {torque_pct_of_full_scale: 0.05, ...}   # optional: the measuring chain's
+                                     # accuracy (keys of a characterisation's instruments)
     commands:                        # messages edtest sends, by DBC message name
       DynoCmd:
         cycle_time_s: 0.01           # optional; default the DBC's GenMsgCycleTime
@@ -35,7 +37,7 @@ from __future__ import annotations
 
 import difflib
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -74,6 +76,7 @@ LOGICAL_SIGNALS: dict[str, Logical] = {s.name: s for s in (
     _L("bat_max_discharge_cmd_a", "command", "A", True),
     _L("bat_max_charge_cmd_a", "command", "A", True),
     _L("bat_mode", "command", "", False, ("idle", "run")),
+    _L("emergency_stop", "command", "", False, ("clear", "stop")),
     _L("speed_rpm", "feedback", "rpm", True),
     _L("torque_nm", "feedback", "Nm", True),
     _L("dc_voltage_v", "feedback", "V", True),
@@ -111,7 +114,7 @@ _UNIT_SPELLINGS = {
 
 # --- the YAML schema ------------------------------------------------------------------------
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)  # finite numbers
 
 
 class SignalSpec(_Model):
@@ -132,7 +135,7 @@ class ChecksumSpec(_Model):
 
 
 class MessageSpec(_Model):
-    cycle_time_s: float | None = Field(default=None, gt=0)
+    cycle_time_s: float | None = Field(default=None, gt=0, le=10)
     alive_counter: str | CounterSpec | None = None
     checksum: str | ChecksumSpec | None = None
     signals: dict[str, str | SignalSpec] = Field(default_factory=dict)
@@ -140,10 +143,14 @@ class MessageSpec(_Model):
 
 
 class SafeStopSpec(_Model):
-    dyno_ramp_rate_rpm_per_s: float = Field(default=1000.0, gt=0)
-    min_duration_s: float = Field(default=0.1, ge=0)
-    max_duration_s: float = Field(default=10.0, gt=0)
-    max_hold_s: float = Field(default=1.0, gt=0)
+    dyno_ramp_rate_rpm_per_s: float = Field(default=1000.0, gt=0, le=20_000)
+    min_duration_s: float = Field(default=0.1, ge=0, le=10)
+    max_duration_s: float = Field(default=10.0, gt=0, le=120)
+    max_hold_s: float = Field(default=1.0, gt=0, le=10)
+    follow_tolerance_rpm: float = Field(default=150.0, gt=0, le=2_000)
+    follow_time_s: float = Field(default=0.3, gt=0, le=5)
+    torque_tolerance_nm: float = Field(default=100.0, gt=0, le=5_000)
+    current_tolerance_a: float = Field(default=30.0, gt=0, le=1_000)
 
 
 class ProfileSpec(_Model):
@@ -153,6 +160,7 @@ class ProfileSpec(_Model):
     log_format: Literal["blf", "asc"] = "blf"
     bitrate: int | None = 500_000
     safe_stop: SafeStopSpec = Field(default_factory=SafeStopSpec)
+    instruments: dict[str, float] = Field(default_factory=dict)
     commands: dict[str, MessageSpec]
     feedback: dict[str, MessageSpec]
 
@@ -166,6 +174,10 @@ class SafeStop:
     min_duration_s: float
     max_duration_s: float
     max_hold_s: float  # real time: a control-loop stall is bridged at most this long
+    follow_tolerance_rpm: float = 150.0  # measured speed may lag the ramp by this much ...
+    follow_time_s: float = 0.3  # ... for this long, before the emergency stop
+    torque_tolerance_nm: float = 100.0  # residual torque after follow_time_s
+    current_tolerance_a: float = 30.0  # residual DC current after follow_time_s
 
 
 @dataclass(frozen=True)
@@ -182,6 +194,9 @@ class BenchProfile:
     log_format: Literal["blf", "asc"]
     bitrate: int | None
     safe_stop: SafeStop
+    #: Accuracy bounds of the bench's measuring chain (a characterisation's ``instruments`` keys,
+    #: e.g. ``torque_pct_of_full_scale``); they replace the plan's values key by key.
+    instruments: dict[str, float] = field(default_factory=dict)
 
     def message_for(self, logical: str) -> MessageCodec:
         """The codec of the message carrying ``logical``."""
@@ -287,7 +302,9 @@ class _Binder:
             commands=tuple(codecs["commands"]), feedback=tuple(codecs["feedback"]),
             feedback_timeout_s=timeout, log_format=spec.log_format, bitrate=spec.bitrate,
             safe_stop=SafeStop(ss.dyno_ramp_rate_rpm_per_s, ss.min_duration_s, ss.max_duration_s,
-                               ss.max_hold_s),
+                               ss.max_hold_s, ss.follow_tolerance_rpm, ss.follow_time_s,
+                               ss.torque_tolerance_nm, ss.current_tolerance_a),
+            instruments=dict(spec.instruments),
         )
 
     def message(self, msg: Any, ms: MessageSpec, direction: str, at: tuple,

@@ -11,7 +11,8 @@ from __future__ import annotations
 import dataclasses
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
+from pydantic import (BaseModel, ConfigDict, Field, ValidationInfo, create_model, field_validator,
+                      model_validator)
 
 from edtest.constants import G_STANDARD_MPS2
 from edtest.params import (
@@ -22,6 +23,7 @@ from edtest.params import (
     SensorParams,
     ShaftParams,
 )
+from edtest.plan.ranges import check_plausible
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
@@ -32,9 +34,15 @@ Name = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_.\-]*$", max_length=6
 
 
 class Section(BaseModel):
-    """Base of every plan section: strict types, unknown keys are errors."""
+    """Base of every plan section: strict types, unknown keys are errors, every number finite
+    and inside its key's plausible range (:mod:`edtest.plan.ranges`)."""
 
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _plausible(cls, value: object, info: ValidationInfo) -> object:
+        return check_plausible(info.field_name or "", value)
 
 
 def _increasing(values: list[float], what: str) -> None:
@@ -295,6 +303,8 @@ class LimitsModel(Section):
     max_winding_temp_c: float
     max_inverter_temp_c: float
     feedback_timeout_s: Positive
+    standstill_rpm: Annotated[float, Field(gt=0, le=200)] = Field(
+        default=20.0, description="the safe stop ends at |measured speed| <= this, rpm")
 
 
 class TorqueStepModel(Section):
@@ -356,6 +366,14 @@ class ReportModel(Section):
     mdf4: bool = True
     parquet: bool = True
     zoom_window_s: Range2 | None = Field(None, description="[start, end] of the zoomed plot, s")
+
+    @field_validator("html", "mdf4", "parquet", mode="after")
+    @classmethod
+    def _always_written(cls, value: bool) -> bool:
+        if not value:  # never silently ignored: the run folder always keeps the data
+            raise ValueError("expected true: the run folder always holds report.html, "
+                             "signals.mf4 and signals.parquet (only pdf can be switched off)")
+        return value
 
 
 class SystemModel(Section):

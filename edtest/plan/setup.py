@@ -39,6 +39,8 @@ from edtest.plan.sections import (
     ControlModel,
     ConversionModel,
     EdsModel,
+    LimitsModel,
+    PlantModel,
     VehicleModel,
 )
 
@@ -137,9 +139,33 @@ def battery_params(battery: BatteryModel) -> BatteryParams:
     )
 
 
+def dyno_params(plant: PlantModel) -> DynoParams:
+    """The simulated plant's dynamometer system."""
+    return record_of(DynoParams, plant.dyno)
+
+
+def delay_params(plant: PlantModel) -> BenchDelays:
+    """The simulated plant's own (true) delays."""
+    return record_of(BenchDelays, plant)
+
+
+def bench_plant_params(plant: PlantModel) -> BenchPlantParams:
+    """Which simulated plant, and the realistic plant's parameters."""
+    return BenchPlantParams(
+        model=plant.model, substep_s=plant.substep_s,
+        drive=record_of(DynoDriveParams, plant.drive), shaft=record_of(ShaftParams, plant.shaft),
+        sensors=record_of(SensorParams, plant.sensors),
+        eds=record_of(EdsLossParams, plant.eds_losses))
+
+
+def limit_params(lim: LimitsModel) -> Limits:
+    """The limit monitor's limits."""
+    return record_of(Limits, lim)
+
+
 def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup:
     """The whole :class:`~edtest.params.TestSetup` of a plan, for one drive system."""
-    c, p, d = control, plan.plant, plan.plant.dyno
+    c, p = control, plan.plant
     t, lim, step = plan.termination, plan.limits, plan.torque_step
     return TestSetup(
         cycle=plan.cycle.path if plan.cycle.path is not None else str(plan.cycle.name),
@@ -148,23 +174,15 @@ def build_setup(plan: "Plan", eds: EdsModel, control: ControlModel) -> TestSetup
         conversion=conversion_params(plan.conversion),
         eds=eds_params(eds),
         battery=battery_params(plan.battery),
-        dyno=record_of(DynoParams, d),
-        delays=record_of(BenchDelays, p),
+        dyno=dyno_params(p), delays=delay_params(p),
         control=ControlParams(mode=c.mode, dt_s=c.step_s,
                               speed_latency_s=c.speed_latency_s or 0.0,
                               torque_latency_s=c.torque_latency_s or 0.0,
                               speed_feedback_gain=c.speed_feedback_gain,
                               torque_feedback_gain=c.torque_feedback_gain,
                               latency=c.latency, identify_s=c.identify_s),
-        bench_plant=BenchPlantParams(
-            model=p.model, substep_s=p.substep_s, drive=record_of(DynoDriveParams, p.drive),
-            shaft=record_of(ShaftParams, p.shaft), sensors=record_of(SensorParams, p.sensors),
-            eds=record_of(EdsLossParams, p.eds_losses)),
-        limits=Limits(max_speed_rpm=lim.max_speed_rpm, max_torque_nm=lim.max_torque_nm,
-                      max_current_a=lim.max_current_a, min_voltage_v=lim.min_voltage_v,
-                      max_winding_temp_c=lim.max_winding_temp_c,
-                      max_inverter_temp_c=lim.max_inverter_temp_c,
-                      feedback_timeout_s=lim.feedback_timeout_s),
+        bench_plant=bench_plant_params(p),
+        limits=limit_params(lim),
         termination=Termination(soc_threshold=t.soc_threshold_pct / PCT_PER_UNIT,
                                 max_cycles=t.max_cycles, max_time_s=t.max_time_s),
         torque_step=None if step is None else TorqueStep(
