@@ -23,9 +23,9 @@ def run_plan(pytester: pytest.Pytester, name: str) -> pytest.RunResult:
 def test_quick_bus_plan_passes_on_sim(pytester: pytest.Pytester) -> None:
     result = run_plan(pytester, "ccbc_bus_quick")
     assert result.ret == 0, result.stdout.str()
-    result.assert_outcomes(passed=10)
+    result.assert_outcomes(passed=11)
     result.stdout.fnmatch_lines(["  stop: cycle count reached * after 1 cycle(s), 5.9 km, 1313 s",
-                                 "  checks: 10 passed, 0 failed"])
+                                 "  checks: 11 passed, 0 failed"])
 
 
 def test_bus_depletion_plan_on_sim(pytester: pytest.Pytester) -> None:
@@ -38,13 +38,13 @@ def test_bus_depletion_plan_on_sim(pytester: pytest.Pytester) -> None:
     """
     result = run_plan(pytester, "ccbc_bus")
     assert result.ret == 1
-    result.assert_outcomes(passed=11, failed=1)
+    result.assert_outcomes(passed=12, failed=1)
     result.stdout.fnmatch_lines([
         "efficiency_vs_road_test: largest |bench - road test| efficiency deviation * (limit <= 5 %)"
         ": FAIL; *",
         "  operating point  * bench %   road %   dev. %  verdict",
         "  stop: SOC threshold reached: SOC 20.00 % <= 20.00 % * after * cycle(s), * km, * s",
-        "  checks: 11 passed, 1 failed (efficiency_vs_road_test)",
+        "  checks: 12 passed, 1 failed (efficiency_vs_road_test)",
         "FAILED */ccbc_bus.yaml::efficiency_vs_road_test*",
     ])
 
@@ -52,8 +52,8 @@ def test_bus_depletion_plan_on_sim(pytester: pytest.Pytester) -> None:
 def test_truck_plan_passes_on_sim(pytester: pytest.Pytester) -> None:
     result = run_plan(pytester, "cwtvc_truck")
     assert result.ret == 0, result.stdout.str()
-    result.assert_outcomes(passed=9)
-    result.stdout.fnmatch_lines(["  checks: 9 passed, 0 failed"])
+    result.assert_outcomes(passed=10)
+    result.stdout.fnmatch_lines(["  checks: 10 passed, 0 failed"])
 
 
 def test_bench_fixture_opens_the_plans_bench(pytester: pytest.Pytester) -> None:
@@ -65,11 +65,11 @@ def test_bench_fixture_opens_the_plans_bench(pytester: pytest.Pytester) -> None:
     result = pytester.runpytest_inprocess(*FAST, "--testplan", str(PLANS / "ccbc_bus_quick.yaml"),
                                           "test_mine.py", "-k", "test_bench")
     assert result.ret == 0, result.stdout.str()
-    result.assert_outcomes(passed=1, deselected=10)
+    result.assert_outcomes(passed=1, deselected=11)
 
 
 def test_comparison_plan_on_sim(pytester: pytest.Pytester) -> None:
     result = run_plan(pytester, "compare_eds")
     assert result.ret == 0, result.stdout.str()
-    result.assert_outcomes(passed=18)  # 6 checks x systems A, B, C
+    result.assert_outcomes(passed=21)  # 7 checks x systems A, B, C
     result.stdout.fnmatch_lines(["compare_eds [[]A]: *", "compare_eds [[]B]: *", "compare_eds [[]C]: *"])
