@@ -1,5 +1,8 @@
 """Speed of the simulated closed loop, and the wall time of a whole depletion run.
 
+All on the realistic plant (``plant.model: realistic``, the shipped plans' plant, 10 sub-steps
+of 1 ms per control step), with the ideal plant's kernel speed beside it in the same run.
+
 1. Steps per second of the whole closed loop (control step + plant step + recording) in the
    compiled kernel, over whole CCBC cycles through ``run_test`` (chunking, recording included).
 2. A whole depletion run: Table 1 bus, CCBC, 10 ms steps, to 20 % SOC, ``run_test`` wall time
@@ -18,6 +21,7 @@ The last line is one JSON object.
 from __future__ import annotations
 
 import json
+import os
 import time
 from dataclasses import replace
 
@@ -26,7 +30,7 @@ import numpy as np
 from edtest.bench.sim import SimBench, build_kernel, compiled_kernel
 from edtest.control.system import make_control
 from edtest.cycles import load_cycle
-from edtest.params import TestSetup, Termination
+from edtest.params import REALISTIC_PLANT, Termination, TestSetup
 from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, jitter_units
 from edtest.run.runner import demand_block, run_test
 from edtest.signals import N_CHANNELS
@@ -57,7 +61,7 @@ def kernel_steps_per_s(setup: TestSetup, kernel, n_steps: int) -> float:
 
 
 def main() -> dict[str, float]:
-    base = TestSetup()
+    base = replace(TestSetup(), bench_plant=REALISTIC_PLANT)  # the plans' plant
     t0 = time.perf_counter()
     kernel = compiled_kernel()
     kernel_steps_per_s(base, kernel, 1000)  # compile or load from the numba cache
@@ -84,6 +88,8 @@ def main() -> dict[str, float]:
           f"CPU {dep_cpu:.2f} s")
 
     compiled_sps = kernel_steps_per_s(base, kernel, 131_300)
+    ideal_sps = kernel_steps_per_s(TestSetup(), kernel, 131_300)
+    print(f"the same kernel on the ideal plant (plant.model: ideal): {ideal_sps:,.0f} steps/s")
     python_sps = kernel_steps_per_s(base, build_kernel(lambda f: f), PYTHON_STEPS)
     print(f"one kernel call, one CCBC cycle: {compiled_sps:,.0f} steps/s compiled; same code "
           f"uncompiled, {PYTHON_STEPS} steps: {python_sps:,.0f} steps/s; "
@@ -100,6 +106,9 @@ def main() -> dict[str, float]:
         "depletion_cycles": cycles,
         "depletion_whole_cycles": dep.cycles_completed,
         "kernel_cold_start_s": cold_s,
+        "plant_model": base.bench_plant.model,
+        "ideal_kernel_steps_per_s": ideal_sps,
+        "load_avg_1min": os.getloadavg()[0],
     }
     print(json.dumps(result))
     return result

@@ -209,6 +209,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-pdf", action="store_true", help="HTML only (faster)")
     p.set_defaults(func=_resume)
 
+    p = sub.add_parser("identify", help="measure the bench's speed and torque latencies and "
+                       "print the plan lines (control.speed_latency_s, torque_latency_s)")
+    p.add_argument("plan", help="test plan YAML")
+    p.add_argument("--bench", default="sim", help="as for 'run'")
+    p.add_argument("--bench-profile", default=None, help="as for 'run'")
+    p.add_argument("--system", default=None, help="comparison plans: the drive system's name")
+    p.set_defaults(func=_identify)
+
     p = sub.add_parser("plugins", help="list the installed benches, check types and battery models")
     p.set_defaults(func=_plugins)
 
@@ -233,6 +241,13 @@ def _fit_battery(args: argparse.Namespace) -> int:
 
     return fit_battery_command(args.csv, args.pairs, args.capacity_ah, as_json_out=args.json,
                                temp_c=args.temp_c, max_pulse_s=args.max_pulse_s)
+
+
+def _identify(args: argparse.Namespace) -> int:
+    from edtest.run.identify_cli import identify_command
+
+    return identify_command(Path(args.plan), args.bench, system=args.system,
+                            profile=None if args.bench_profile is None else Path(args.bench_profile))
 
 
 def _plugins(args: argparse.Namespace) -> int:

@@ -41,10 +41,11 @@ import numpy as np
 
 from edtest.bench.codec import MessageCodec
 from edtest.bench.profile import BenchProfile, load_profile
+from edtest.bench.sim import compiled_plant_step
 from edtest.control.system import make_control
 from edtest.params import TestSetup
 from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
-from edtest.plant.plant import make_plant, plant_step
+from edtest.plant.plant import make_plant
 from edtest.vectors import (
     CMD_BAT_MAX_CHARGE_A,
     CMD_BAT_MAX_DISCHARGE_A,
@@ -140,7 +141,9 @@ class BenchEmulator:
         self.timeout_s = min(setup.limits.feedback_timeout_s,
                              self.profile.feedback_timeout_s or math.inf)
         self._prepared = prepared_command(setup)
-        self.model, self.state = make_plant(setup.eds, setup.dyno, setup.delays, self.dt_s, self._prepared)
+        self.model, self.state = make_plant(setup.eds, setup.dyno, setup.delays, self.dt_s,
+                                            self._prepared, setup.bench_plant)
+        self._plant_step = compiled_plant_step()  # plant_step, compiled (numba)
         self.meas = np.zeros(N_MEAS)
         self.meas[MEAS_DC_VOLTAGE_V] = self._prepared[CMD_BAT_VOLTAGE_V]
         self.meas[MEAS_WINDING_TEMP_C] = self.meas[MEAS_INVERTER_TEMP_C] = setup.eds.initial_temp_c
@@ -341,7 +344,8 @@ class BenchEmulator:
     def _tick_plant(self) -> None:
         u_cmd = self._jitter.at(PATH_COMMAND, self.tick)
         u_meas = self._jitter.at(PATH_MEASUREMENT, self.tick)
-        plant_step(self.model, self.state, self._plant_command(), u_cmd, u_meas, self.dt_s, self.meas)
+        self._plant_step(self.model, self.state, self._plant_command(), u_cmd, u_meas, self.dt_s,
+                         self.meas)
         self.tick += 1
         self._reset_faults()
         for inj in self.injections:

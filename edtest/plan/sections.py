@@ -14,7 +14,14 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, create_model, field_validator, model_validator
 
 from edtest.constants import G_STANDARD_MPS2
-from edtest.params import BenchDelays, DynoParams
+from edtest.params import (
+    BenchDelays,
+    DynoDriveParams,
+    DynoParams,
+    EdsLossParams,
+    SensorParams,
+    ShaftParams,
+)
 from edtest.plan.ranges import check_plausible
 
 Positive = Annotated[float, Field(gt=0)]
@@ -263,13 +270,30 @@ class ControlModel(Section):
 
     mode: Literal["preview", "none"]
     step_s: Annotated[float, Field(gt=0, le=1)] = Field(description="control step, s")
-    speed_latency_s: NonNegative = Field(description="estimated speed-path loop latency, s")
-    torque_latency_s: NonNegative = Field(description="estimated torque-path loop latency, s")
+    latency: Literal["given", "identify"] = Field(
+        "given", description="'identify': measure both latencies on the bench before the cycles "
+        "(edtest.run.identify) instead of giving speed_latency_s / torque_latency_s")
+    identify_s: Positive = Field(300.0, description="excitation for 'identify': the cycle's "
+                                 "first seconds without preview, s")
+    speed_latency_s: NonNegative | None = Field(
+        None, description="estimated speed-path loop latency, s (latency: given)")
+    torque_latency_s: NonNegative | None = Field(
+        None, description="estimated torque-path loop latency, s (latency: given)")
     speed_feedback_gain: NonNegative
     torque_feedback_gain: NonNegative
     compare_without_preview: bool = Field(
         False, description="also drive one cycle with controller 'none' on the same bench, for "
         "the report's preview-against-no-preview figure and figures (one more cycle of bench time)")
+
+    @model_validator(mode="after")
+    def _latency_source(self) -> ControlModel:
+        given = [self.speed_latency_s is not None, self.torque_latency_s is not None]
+        if self.latency == "given" and not all(given):
+            raise ValueError("give speed_latency_s and torque_latency_s, or latency: identify")
+        if self.latency == "identify" and any(given):
+            raise ValueError("latency: identify measures speed_latency_s and torque_latency_s; "
+                             "leave them out (or use latency: given)")
+        return self
 
 
 def section_of(cls: type, name: str, **extra: Any) -> Any:  # a pydantic model class, built at runtime
@@ -296,9 +320,23 @@ def section_of(cls: type, name: str, **extra: Any) -> Any:  # a pydantic model c
 class DynoModel(section_of(DynoParams, "DynoModel")):  # type: ignore[misc]
     """Dynamometer system: frequency converter + dynamometer + reduction gearbox (DynoParams)."""
 
-
-class PlantModel(section_of(BenchDelays, "PlantModel", dyno=(DynoModel, ...))):  # type: ignore[misc]
-    """The simulated plant's own (true) delays (BenchDelays) and the dynamometer; sim bench only."""
+#: The simulated plant's own (true) delays (BenchDelays) and the dynamometer; sim bench only.
+#: The realistic plant's parts (plant.model: realistic; edtest.plant.realistic).
+DynoDriveModel = section_of(DynoDriveParams, "DynoDriveModel")
+ShaftModel = section_of(ShaftParams, "ShaftModel")
+SensorsModel = section_of(SensorParams, "SensorsModel")
+EdsLossesModel = section_of(EdsLossParams, "EdsLossesModel")
+PlantModel = section_of(
+    BenchDelays, "PlantModel", dyno=(DynoModel, ...),
+    model=(Literal["ideal", "realistic"], Field(
+        "realistic", description="'realistic': PI dyno loop, two-mass shaft, sensors, EDS ripple "
+        "and no-load losses (edtest.plant.realistic); 'ideal': exact first-order loops")),
+    substep_s=(Annotated[float, Field(gt=0, le=0.01)], Field(
+        0.001, description="sub-step of the realistic plant's mechanics and sensors, s")),
+    drive=(DynoDriveModel, Field(default_factory=DynoDriveModel)),
+    shaft=(ShaftModel, Field(default_factory=ShaftModel)),
+    sensors=(SensorsModel, Field(default_factory=SensorsModel)),
+    eds_losses=(EdsLossesModel, Field(default_factory=EdsLossesModel)))
 
 
 class TerminationModel(Section):

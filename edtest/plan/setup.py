@@ -17,14 +17,19 @@ from edtest.constants import J_PER_KWH, J_PER_WH, MS_PER_S, PCT_PER_UNIT, W_PER_
 from edtest.params import (
     BatteryParams,
     BenchDelays,
+    BenchPlantParams,
     Coastdown,
     ControlParams,
     ConversionParams,
+    DynoDriveParams,
     DynoParams,
+    EdsLossParams,
     EdsParams,
     GradeProfile,
     Limits,
     PackThermal,
+    SensorParams,
+    ShaftParams,
     Termination,
     TestSetup,
     TheveninParams,
@@ -160,6 +165,15 @@ def delay_params(plant: PlantModel) -> BenchDelays:
     return record_of(BenchDelays, plant)
 
 
+def bench_plant_params(plant: PlantModel) -> BenchPlantParams:
+    """Which simulated plant, and the realistic plant's parameters."""
+    return BenchPlantParams(
+        model=plant.model, substep_s=plant.substep_s,
+        drive=record_of(DynoDriveParams, plant.drive), shaft=record_of(ShaftParams, plant.shaft),
+        sensors=record_of(SensorParams, plant.sensors),
+        eds=record_of(EdsLossParams, plant.eds_losses))
+
+
 def limit_params(lim: LimitsModel) -> Limits:
     """The limit monitor's limits."""
     return record_of(Limits, lim)
@@ -177,10 +191,13 @@ def build_setup(plan: Plan, eds: EdsModel, control: ControlModel) -> TestSetup:
         eds=eds_params(eds),
         battery=battery_params(plan.battery),
         dyno=dyno_params(p), delays=delay_params(p),
-        control=ControlParams(mode=c.mode, dt_s=c.step_s, speed_latency_s=c.speed_latency_s,
-                              torque_latency_s=c.torque_latency_s,
+        control=ControlParams(mode=c.mode, dt_s=c.step_s,
+                              speed_latency_s=c.speed_latency_s or 0.0,
+                              torque_latency_s=c.torque_latency_s or 0.0,
                               speed_feedback_gain=c.speed_feedback_gain,
-                              torque_feedback_gain=c.torque_feedback_gain),
+                              torque_feedback_gain=c.torque_feedback_gain,
+                              latency=c.latency, identify_s=c.identify_s),
+        bench_plant=bench_plant_params(p),
         limits=limit_params(lim),
         termination=Termination(soc_threshold=t.soc_threshold_pct / PCT_PER_UNIT,
                                 max_cycles=t.max_cycles, max_time_s=t.max_time_s,

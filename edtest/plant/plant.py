@@ -36,7 +36,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from edtest.constants import RPM_PER_RADPS
-from edtest.params import BenchDelays, DynoParams, EdsParams
+from edtest.params import BenchDelays, BenchPlantParams, DynoParams, EdsParams
 from edtest.plant.battery import battery_sim_step
 from edtest.plant.delays import new_ring, ring_length, ring_nearest, ring_push, ring_read
 from edtest.plant.dyno import dyno_step
@@ -47,6 +47,13 @@ from edtest.plant.eds import (
     map_efficiency,
     torque_envelope,
     torque_time_constant_s,
+)
+from edtest.plant.realistic import (
+    Q_MODEL,
+    realistic_outputs,
+    realistic_params,
+    realistic_state,
+    realistic_tick,
 )
 from edtest.plant.thermal import heat_split_w, node_step
 from edtest.slots import Layout
@@ -112,11 +119,15 @@ PLANT_STATE = Layout("PlantStateSlots", x=(PlantVars, ""))
 X = PLANT_STATE.index
 N_X = len(PLANT_STATE)
 
-PlantConstants = namedtuple("PlantConstants", ["p", "map_speed_rpm", "map_torque_nm", "map_eta"])
-PlantConstants.__doc__ = """Plant parameters: ``p`` float64[N_P] and the efficiency map arrays."""
+PlantConstants = namedtuple("PlantConstants", ["p", "map_speed_rpm", "map_torque_nm", "map_eta",
+                                               "q"])
+PlantConstants.__doc__ = """Plant parameters: ``p`` float64[N_P], the efficiency map arrays, and
+``q`` (the realistic plant's, ``edtest.plant.realistic.Q_*``; Q_MODEL 0: the ideal plant)."""
 
-PlantState = namedtuple("PlantState", ["x", "cmd_buf", "meas_buf", "cmd_now", "out_now"])
-PlantState.__doc__ = """Plant state: ``x`` float64[N_X], the two delay lines, two scratch rows."""
+PlantState = namedtuple("PlantState", ["x", "cmd_buf", "meas_buf", "cmd_now", "out_now", "z",
+                                       "ff_ring"])
+PlantState.__doc__ = """Plant state: ``x`` float64[N_X], the two delay lines, two scratch rows, and
+the realistic plant's state ``z`` and feedforward delay ring."""
 
 
 def plant_params(eds: EdsParams, dyno: DynoParams, delays: BenchDelays) -> np.ndarray:
@@ -128,7 +139,8 @@ def plant_params(eds: EdsParams, dyno: DynoParams, delays: BenchDelays) -> np.nd
 
 
 def make_plant(eds: EdsParams, dyno: DynoParams, delays: BenchDelays, dt_s: float,
-               prepared_cmd: np.ndarray) -> tuple[PlantConstants, PlantState]:
+               prepared_cmd: np.ndarray, bench_plant: BenchPlantParams | None = None,
+               ) -> tuple[PlantConstants, PlantState]:
     """A plant at rest (speed 0, torque 0, temperatures at their initial value).
 
     Parameters
@@ -140,20 +152,29 @@ def make_plant(eds: EdsParams, dyno: DynoParams, delays: BenchDelays, dt_s: floa
     prepared_cmd
         float64[N_CMD]: the command in force before t = 0 (the battery simulator already set to
         its initial state, enable 0), filling the command delay line.
+    bench_plant
+        Which plant (``model``: ideal or realistic) and the realistic plant's parameters;
+        None: the ideal plant.
     """
     speed, torque, eta = map_arrays(eds)
-    model = PlantConstants(plant_params(eds, dyno, delays), speed, torque, eta)
+    q = realistic_params(bench_plant or BenchPlantParams(), eds, dyno, dt_s)
+    model = PlantConstants(plant_params(eds, dyno, delays), speed, torque, eta, q)
     x = PLANT_STATE.pack(x=PlantVars(winding_temp_c=eds.initial_temp_c,
                                      inverter_temp_c=eds.initial_temp_c,
                                      dc_voltage_v=float(prepared_cmd[CMD_BAT_VOLTAGE_V])))
+    z, ff_ring = realistic_state(q, float(prepared_cmd[CMD_BAT_VOLTAGE_V]), delays.seed)
     out = np.zeros(N_MEAS, dtype=np.float64)
     plant_outputs(x, out)
+    if q[Q_MODEL] >= 0.5:
+        realistic_outputs(z, out)
     state = PlantState(
         x,
         new_ring(ring_length(delays.command_delay_s + delays.jitter_s, dt_s), prepared_cmd),
         new_ring(ring_length(delays.measurement_delay_s + delays.jitter_s, dt_s), out),
         np.zeros(N_CMD, dtype=np.float64),
         out.copy(),
+        z,
+        ff_ring,
     )
     return model, state
 
@@ -199,6 +220,36 @@ def plant_step(m: PlantConstants, s: PlantState, cmd: np.ndarray, u_cmd: float, 
     ring_push(s.cmd_buf, tick, cmd)
     ring_read(s.cmd_buf, tick, (p[P.COMMAND_DELAY_S] + u_cmd * p[P.JITTER_S]) / dt_s, c)
     enabled = c[CMD_ENABLE] >= 0.5
+    realistic = m.q[Q_MODEL] >= 0.5
+    if realistic:
+        (x[X.SPEED_RADPS], x[X.TORQUE_NM], x[X.SHAFT_TORQUE_NM], x[X.DYNO_TORQUE_NM],
+         x[X.DC_VOLTAGE_V], x[X.DC_CURRENT_A], x[X.MECH_POWER_W], x[X.STATUS],
+         x[X.WINDING_TEMP_C], x[X.INVERTER_TEMP_C]) = realistic_tick(
+            m.q, m.map_speed_rpm, m.map_torque_nm, m.map_eta, x[X.SPEED_RADPS], x[X.TORQUE_NM],
+            x[X.WINDING_TEMP_C], x[X.INVERTER_TEMP_C], s.z, s.ff_ring, c, enabled, dt_s)
+    else:
+        _ideal_tick(m, x, c, enabled, dt_s)
+    tick += 1
+    x[X.TICK] = tick
+
+    # outputs through the measurement delay line
+    y = s.out_now
+    plant_outputs(x, y)
+    if realistic:
+        realistic_outputs(s.z, y)
+    ring_push(s.meas_buf, tick, y)
+    delay_ticks = (p[P.MEASUREMENT_DELAY_S] + u_meas * p[P.JITTER_S]) / dt_s
+    ring_read(s.meas_buf, tick, delay_ticks, meas)
+    meas[MEAS_FAULT_BITS] = ring_nearest(s.meas_buf, tick, delay_ticks, MEAS_FAULT_BITS)
+    meas[MEAS_STATUS_BITS] = ring_nearest(s.meas_buf, tick, delay_ticks, MEAS_STATUS_BITS)
+    meas[MEAS_FEEDBACK_AGE_S] = delay_ticks * dt_s
+
+
+@register_jitable
+def _ideal_tick(m: PlantConstants, x: np.ndarray, c: np.ndarray, enabled: bool,
+                dt_s: float) -> None:
+    """The ideal plant's tick: exact first-order loops, rigid shaft, exact sensors."""
+    p = m.p
     status = 0
 
     # EDS torque loop: envelope at the current speed, first-order lag
@@ -263,15 +314,3 @@ def plant_step(m: PlantConstants, s: PlantState, cmd: np.ndarray, u_cmd: float, 
     x[X.DC_CURRENT_A] = current
     x[X.MECH_POWER_W] = p_mech
     x[X.STATUS] = status
-    tick += 1
-    x[X.TICK] = tick
-
-    # outputs through the measurement delay line
-    y = s.out_now
-    plant_outputs(x, y)
-    ring_push(s.meas_buf, tick, y)
-    delay_ticks = (p[P.MEASUREMENT_DELAY_S] + u_meas * p[P.JITTER_S]) / dt_s
-    ring_read(s.meas_buf, tick, delay_ticks, meas)
-    meas[MEAS_FAULT_BITS] = ring_nearest(s.meas_buf, tick, delay_ticks, MEAS_FAULT_BITS)
-    meas[MEAS_STATUS_BITS] = ring_nearest(s.meas_buf, tick, delay_ticks, MEAS_STATUS_BITS)
-    meas[MEAS_FEEDBACK_AGE_S] = delay_ticks * dt_s

@@ -143,6 +143,17 @@ def run_torque_step(setup: TestSetup, bench: Bench
     return extras, None, rows, control.meas.copy()
 
 
+def _identify(setup: TestSetup, bench: Bench) -> tuple[TestSetup, dict[str, Any],
+                                                       StopReason | None]:
+    """Identify the latencies on the bench (``edtest.run.identify``); the setup that uses them."""
+    from edtest.run.identify import identify_latency, with_identified
+
+    ident, stop = identify_latency(setup, bench)
+    if ident is None:
+        return setup, {}, stop
+    return with_identified(setup, ident), ident.extras(), None
+
+
 def _with_bench_fault(stop: StopReason, extras: dict[str, Any]) -> StopReason:
     """The stop with the one-line detail of the fault the bench latched (``extras["bench_fault"]``
     of a CAN bench: which message, which counter, when) appended, when it is that stop's cause."""
@@ -186,6 +197,9 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
                             setup.eds)
     block = demand_block(demand)
     extras: dict[str, Any] = {}
+    stop_early: StopReason | None = None
+    if setup.control.latency == "identify":  # before the run (again on resume: a restarted bench)
+        setup, extras["latency_identification"], stop_early = _identify(setup, bench)
     control = make_control(setup)
     identity = getattr(bench, "identity", None)
     record_meta: dict[str, Any] = {
@@ -204,13 +218,12 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
     record_meta.update(meta or {})
     if stream is not None and resume is None:
         stream.note({"kind": "meta", "meta": record_meta})
-    stop_early: StopReason | None = None
     step_rows = np.zeros((0, N_CHANNELS))
     meas_after_step: np.ndarray | None = None
     if resume is not None:
         if resume.torque_step is not None:
             extras["torque_step"] = resume.torque_step
-    elif setup.torque_step is not None:
+    elif stop_early is None and setup.torque_step is not None:
         extras["torque_step"], stop_early, step_rows, meas_after_step = run_torque_step(setup, bench)
         if stream is not None:
             stream.note({"kind": "torque_step", "extras": extras["torque_step"]})

@@ -10,7 +10,7 @@ from edtest.vectors import CMD_ENABLE, MEAS_DC_VOLTAGE_V, N_MEAS
 from edtest.bench.sim import SimBench, build_kernel
 from edtest.control.system import make_control
 from edtest.cycles import load_cycle
-from edtest.params import TestSetup
+from edtest.params import REALISTIC_PLANT, TestSetup
 from edtest.run.runner import demand_block
 from edtest.signals import COL_MEAS_SPEED_RPM, N_CHANNELS
 from edtest.vehicle import compute_demand
@@ -43,9 +43,11 @@ def run(setup, path):
     return result, out
 
 
+@pytest.mark.parametrize("plant", ["ideal", "realistic"])
 @pytest.mark.parametrize("mode", ["preview", "none"])
-def test_compiled_kernel_and_python_path_identical(mode):
-    setup = replace(TestSetup(), control=replace(TestSetup().control, mode=mode))
+def test_compiled_kernel_and_python_path_identical(mode, plant):
+    setup = replace(TestSetup(), control=replace(TestSetup().control, mode=mode),
+                    bench_plant=replace(REALISTIC_PLANT, model=plant))
     (r1, a), (r2, b), (r3, c) = run(setup, "compiled"), run(setup, "python"), run(setup, "plain")
     assert r1 == r2 == r3 == (N, 0)
     assert np.array_equal(a, b) and np.array_equal(a, c)
@@ -93,3 +95,32 @@ def test_safe_stop_disables():
     assert bench.stop_reason == "test"
     buf = bench.state.cmd_buf
     assert buf[(bench.tick - 1) & (buf.shape[0] - 1), CMD_ENABLE] == 0.0
+
+
+def test_realistic_plant_seed_changes_noise_and_jitter_only():
+    base = replace(TestSetup(), bench_plant=REALISTIC_PLANT)
+    a = run(base, "compiled")[1]
+    again = run(base, "compiled")[1]
+    b = run(replace(base, delays=replace(base.delays, seed=2)), "compiled")[1]
+    assert np.array_equal(a, again)  # deterministic under the seed
+    assert not np.array_equal(a, b)
+    assert np.abs(a - b).max(axis=0)[COL_MEAS_SPEED_RPM] < 10.0
+
+
+def test_compiled_plant_step_is_plant_step():
+    from edtest.bench.sim import compiled_plant_step
+    from edtest.plant.plant import make_plant, plant_step
+
+    setup = replace(TestSetup(), bench_plant=REALISTIC_PLANT)
+    cmd = make_control(setup).prepared_command()
+    a = make_plant(setup.eds, setup.dyno, setup.delays, 0.01, cmd, setup.bench_plant)
+    b = make_plant(setup.eds, setup.dyno, setup.delays, 0.01, cmd, setup.bench_plant)
+    cmd = cmd.copy()
+    cmd[CMD_ENABLE], cmd[0], cmd[1] = 1.0, 800.0, 600.0
+    ma, mb = np.zeros(N_MEAS), np.zeros(N_MEAS)
+    tick = compiled_plant_step()
+    for k in range(300):
+        plant_step(a[0], a[1], cmd, 0.3, 0.7, 0.01, ma)
+        tick(b[0], b[1], cmd, 0.3, 0.7, 0.01, mb)
+        assert np.array_equal(ma, mb), k
+    assert np.array_equal(a[1].z, b[1].z)

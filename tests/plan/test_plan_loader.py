@@ -91,8 +91,9 @@ def test_comparison_systems_take_table_3_inputs() -> None:
     assert [s.eds.torque_t90_s for s in (a, b, c)] == pytest.approx([0.050, 0.065, 0.080])
     density = [s.eds.max_torque_nm / s.eds.mass_kg for s in (a, b, c)]
     assert density == pytest.approx([12.5, 11.8, 10.5], abs=0.01)
-    assert [s.control.torque_latency_s for s in (a, b, c)] == [0.054, 0.060, 0.067]
-    assert a.control.speed_latency_s == 0.072  # the rest of control is the plan's
+    # each system's latencies are identified on its own bench (control.latency: identify)
+    assert [s.control.latency for s in (a, b, c)] == ["identify"] * 3
+    assert a.control.identify_s == 300.0  # the rest of control is the plan's
     assert "consumption" not in plan.text.split("systems:")[1].split("checks:")[0]
 
 

@@ -20,6 +20,7 @@ min_peak_efficiency_pct        characterisation: peak system efficiency
 min_torque_at_speed            characterisation: peak torque at a speed
 min_power_at_speed             characterisation: peak power at a speed
 min_continuous_power_kw        characterisation: 30-minute continuous power
+demand_fulfilment              time and energy share where the EDS missed the torque demand
 =============================  ==============================================================
 """
 
@@ -28,8 +29,10 @@ from edtest.checks.validators import (
     dynamics,
     efficiency,
     energy,
+    fulfilment,
     limits,
     tracking,
 )
 
-__all__ = ["characterisation", "dynamics", "efficiency", "energy", "limits", "tracking"]
+__all__ = ["characterisation", "dynamics", "efficiency", "energy", "fulfilment", "limits",
+           "tracking"]
