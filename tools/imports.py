@@ -34,6 +34,9 @@ LAYERS: dict[str, int] = {
     # ground floor: contracts, units, errors, parameters, plain data
     "edtest": 0, "constants": 0, "errors": 0, "params": 0, "signals": 0, "yamlmarks": 0,
     "vectors": 0, "record": 0, "slots": 0, "plugins": 0,
+    "fsutil": 0,  # atomic writes and the run-folder marker
+    "interrupts": 0,  # SIGINT/SIGTERM/SIGHUP to one stop request
+    "shipped": 0,  # where the shipped cycles and plans are (checkout or installed package)
     "data": 0,  # edtest/data/eds/make_map.py: a script that writes the shipped map
     "cycles": 1,
     "vehicle": 2,
@@ -52,6 +55,7 @@ LAYERS: dict[str, int] = {
     "fit": 10,  # identification tools (edtest fit-battery)
     # the composition root and its adapters
     "session": 11, "cli": 11, "pytest_plugin": 11, "__main__": 11, "session_characterisation": 11,
+    "runfolder": 11,  # a run folder's life (streamed, reported, resumed): joins run and report
     "sweep": 11,  # edtest sweep: variants of a plan through the session, on Dask
 }
 
