@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import shutil
 import time
+from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -152,6 +153,12 @@ def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
     meta["stop_notes"] = _stop_notes(stop, resumes)
     meta["full_precision"] = bool(head.get("full_precision", False))
     extras: dict[str, Any] = {}
+    ident = jr.last(entries, "latency_identification")
+    if ident is not None:  # the run's controller used the identified latencies
+        extras["latency_identification"] = ident["extras"]
+        setup = replace(setup, control=replace(
+            setup.control, speed_latency_s=float(ident["extras"]["speed"]["latency_s"]),
+            torque_latency_s=float(ident["extras"]["torque"]["latency_s"])))
     ts = jr.last(entries, "torque_step")
     if ts is not None:
         extras["torque_step"] = {k: np.asarray(v) if isinstance(v, list) else v

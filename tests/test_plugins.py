@@ -103,6 +103,9 @@ def short_plan(tmp_path: Path, min_count: int) -> Path:
         {"name": "winding_temperature", "type": "temperature", "part": "winding", "max_c": 150.0},
     ]
     plan["control"]["compare_without_preview"] = False
+    # latencies given (as `edtest identify` printed them on sim): no identification run
+    plan["control"].update(latency="given", speed_latency_s=0.047, torque_latency_s=0.060)
+    plan["control"].pop("identify_s")
     plan.pop("torque_step", None)
     path = tmp_path / "rig_plan.yaml"
     path.write_text(yaml.safe_dump(plan, sort_keys=False))

@@ -24,10 +24,12 @@ START_TIMEOUT_S = 120.0  # start-up under load (imports, kernel cache, emulator)
 def tolerant_bench(tmp_path: Path) -> tuple[Path, Path]:
     """The quick plan and the shipped bench profile with a 5 s feedback timeout and hold: on a
     loaded machine the real-time loop may stall for most of a second, which the bench's own
-    10-step timeout (rightly) takes for lost feedback; this test is about the kill, not that."""
+    10-step timeout (rightly) takes for lost feedback; this test is about the kill, not that.
+    The latency identification is cut to 2 s of real time (the recording starts with the cycles)."""
     shutil.copytree(REPO / "testplans", tmp_path / "plans")
     plan = tmp_path / "plans" / PLAN.name
-    plan.write_text(plan.read_text().replace("feedback_timeout_s: 0.1 ", "feedback_timeout_s: 5.0 "))
+    plan.write_text(plan.read_text().replace("feedback_timeout_s: 0.1 ", "feedback_timeout_s: 5.0 ")
+                    .replace("identify_s: 300 ", "identify_s: 2 "))
     src = REPO / "edtest" / "bench" / "default_profile.yaml"
     profile = tmp_path / "bench.yaml"
     text = src.read_text().replace("feedback_timeout_s: 0.1 ", "feedback_timeout_s: 5.0 ")
@@ -35,7 +37,7 @@ def tolerant_bench(tmp_path: Path) -> tuple[Path, Path]:
         "dbc: edtest_bench.dbc", f"dbc: {src.parent / 'edtest_bench.dbc'}")
     assert "feedback_timeout_s: 5.0" in text and "max_hold_s: 10.0" in text
     profile.write_text(text)
-    assert "feedback_timeout_s: 5.0" in plan.read_text()
+    assert "feedback_timeout_s: 5.0" in plan.read_text() and "identify_s: 2 " in plan.read_text()
     return plan, profile
 
 

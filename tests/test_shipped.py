@@ -44,4 +44,4 @@ def test_the_plugin_finds_a_bare_plan_name(pytester):
     result = pytester.runpytest_subprocess("--testplan", "ccbc_bus_quick.yaml", "--bench", "sim",
                                            "--collect-only", "-q")
     assert result.ret == 0, result.stdout.str()
-    result.stdout.fnmatch_lines(["*::energy_consumption*", "*10 tests collected*"])  # its checks
+    result.stdout.fnmatch_lines(["*::energy_consumption*", "*11 tests collected*"])  # its checks

@@ -44,24 +44,34 @@ CHILD = textwrap.dedent("""
             raise can.CanError("injected: transmit buffer full")
         os.kill(os.getpid(), getattr(signal, what))
 
-    calls = {"n": 0}
+    calls = {"n": 0, "phase": ""}
     real_exchange = bench_can.CanBench.exchange
     real_send = bench_can.CanBench._send
-    # torque step: the first 1500 exchanges (ramp to 1000 rpm, settle, step); cycle: later
-    at = {"torque_step": 300, "cycle": 2500}.get(phase)
+    real_begin = bench_can.CanBench.begin_phase
+    # the bench's phase (CanBench.begin_phase) and the exchange within it that fails
+    target, at = {"identification": ("latency_identification", 300),
+                  "torque_step": ("torque_step", 300), "cycle": ("cycles", 1000)}.get(phase, ("", 0))
+
+    def begin_phase(self, name):
+        calls["n"], calls["phase"] = 0, name
+        return real_begin(self, name)
+
+    def due():
+        return calls["phase"] == target and calls["n"] == at
 
     def exchange(self, cmd):
         calls["n"] += 1
-        if calls["n"] == at and what != "canwrite":
+        if due() and what != "canwrite":
             hit()
         return real_exchange(self, cmd)
 
     def send(self, values, **kw):
-        if (what == "canwrite" and calls["n"] == at and self._stopped is None
+        if (what == "canwrite" and due() and self._stopped is None
                 and getattr(self, "sequence", None) is None):
             hit()
         return real_send(self, values, **kw)
 
+    bench_can.CanBench.begin_phase = begin_phase
     bench_can.CanBench.exchange = exchange
     bench_can.CanBench._send = send
     if phase == "metrics":
@@ -86,14 +96,17 @@ CHILD = textwrap.dedent("""
 
 
 def _short_plan(tmp_path: Path) -> Path:
-    """The quick plan cut to 40 s of bench time (a normal end, MAX_TIME), with its vehicle."""
+    """The quick plan cut to 40 s of bench time (a normal end, MAX_TIME) after a 20 s latency
+    identification, with its vehicle."""
     (tmp_path / "vehicles").mkdir()
     vehicle = PLAN.parent / "vehicles" / "ccbc_bus.yaml"
     (tmp_path / "vehicles" / "ccbc_bus.yaml").write_bytes(vehicle.read_bytes())
     text = PLAN.read_text(encoding="utf-8")
     assert "max_time_s: 3600" in text
     plan = tmp_path / "short.yaml"
-    plan.write_text(text.replace("max_time_s: 3600", "max_time_s: 40"), encoding="utf-8")
+    assert "identify_s: 300" in text
+    text = text.replace("max_time_s: 3600", "max_time_s: 40").replace("identify_s: 300", "identify_s: 20")
+    plan.write_text(text, encoding="utf-8")
     return plan
 
 
@@ -126,6 +139,7 @@ def _assert_safe_state(last: dict[str, dict]) -> None:
 
 
 @pytest.mark.parametrize("phase,what", [
+    ("identification", "SIGTERM"),
     ("torque_step", "SIGTERM"),
     ("cycle", "SIGTERM"),
     ("cycle", "SIGHUP"),
@@ -142,7 +156,7 @@ def test_every_way_out_ends_in_the_safe_state(tmp_path: Path, phase: str, what: 
     assert "Traceback" not in text, text
     assert done.returncode == 1, text  # aborted (README: exit codes)
     _assert_safe_state(_last_command_frames(tmp_path / "reports"))
-    if phase in ("torque_step", "cycle"):
+    if phase in ("identification", "torque_step", "cycle"):
         doc = json.loads(next((tmp_path / "reports").rglob("summary.json")).read_text())
         assert doc["stop"]["aborted"] is True
         assert doc["verdict"] != "PASS"
@@ -151,6 +165,9 @@ def test_every_way_out_ends_in_the_safe_state(tmp_path: Path, phase: str, what: 
         else:
             assert "error in the run loop" in doc["stop"]["message"]
         assert "ABORTED" in done.stdout
+        if phase != "cycle":  # stopped before the cycles: the stop line names the phase
+            prefix = {"identification": "latency identification: "}.get(phase, "torque step: ")
+            assert doc["stop"]["message"].startswith(prefix), doc["stop"]["message"]
     if phase == "metrics":
         assert "interrupted by the operator (SIGTERM) while computing the metrics" in text
     if phase == "report":

@@ -4,7 +4,7 @@ The bench is commanded as in the paper: dyno in speed control, EDS in torque con
 simulator in voltage mode. The control system's battery model becomes a constant-voltage
 source: a flat OCV table at the sweep's DC voltage, no internal resistance, and a capacity so
 large that the SOC bookkeeping stays at its start (the source never runs empty); the SOC stop is
-off. Everything else (EDS, dyno, delays, limits) is the plan's, converted by
+off. Everything else (EDS, dyno, delays, the simulated plant's model, limits) is the plan's, converted by
 :mod:`edtest.plan.setup`.
 """
 
@@ -15,7 +15,13 @@ from dataclasses import replace
 from typing import Any
 
 from edtest.params import BatteryParams, ControlParams, Termination, TestSetup
-from edtest.plan.setup import delay_params, dyno_params, eds_params, limit_params
+from edtest.plan.setup import (
+    bench_plant_params,
+    delay_params,
+    dyno_params,
+    eds_params,
+    limit_params,
+)
 
 #: Battery model capacity of the constant-voltage source, Wh (1 TWh: no SOC drift).
 SOURCE_CAPACITY_WH = 1e12
@@ -45,6 +51,7 @@ def characterisation_setup(plan: Any, voltage_v: float | None = None) -> TestSet
         cycle="characterisation",
         eds=eds_params(plan.eds),
         dyno=dyno_params(plan.plant), delays=delay_params(plan.plant),
+        bench_plant=bench_plant_params(plan.plant),  # plant.model: realistic (default) or ideal
         control=ControlParams(mode="none", dt_s=plan.control.step_s, speed_latency_s=0.0,
                               torque_latency_s=0.0, speed_feedback_gain=0.0,
                               torque_feedback_gain=0.0),

@@ -13,6 +13,8 @@ import numpy as np
 
 from edtest.bench.base import Bench
 from edtest.control.system import ControlSystem, control_step
+from edtest.record import StopCode
+from edtest.signals import N_CHANNELS
 
 
 def python_block(bench: Bench, demand: np.ndarray, n_steps: int, control: ControlSystem,
@@ -59,3 +61,32 @@ def run_block(bench: Bench, demand: np.ndarray, n_steps: int, control: ControlSy
     if result is None:
         return python_block(bench, demand, n_steps, control, out)
     return result
+
+
+def run_phase(bench: Bench, block: np.ndarray, control: ControlSystem
+              ) -> tuple[np.ndarray, int, str]:
+    """Run a whole phase before the cycles (latency identification, torque step) on ``bench``.
+
+    The phase's demand ``block`` (float64[n, N_DEMAND]) is padded with its last row for the
+    look-ahead. Ctrl-C, SIGTERM, SIGHUP and any error in the loop stop it like a limit does:
+    the rows recorded so far are kept and the caller stops the bench safely.
+
+    Returns
+    -------
+    (rows, stop_code, message)
+        The recorded rows, float64[steps, N_CHANNELS]; the stop code (0: the phase ran to its
+        end; ``StopCode.INTERRUPTED`` or ``StopCode.ERROR`` for an exception); for those two,
+        the one-line reason ("" otherwise).
+    """
+    pad = np.concatenate([block, np.repeat(block[-1:], 4, axis=0)])
+    out = np.zeros((block.shape[0], N_CHANNELS), dtype=np.float64)
+    message = ""
+    try:
+        steps, code = run_block(bench, pad, block.shape[0], control, out)
+    except KeyboardInterrupt as interrupt:  # Ctrl-C, SIGTERM, SIGHUP: the record is kept
+        steps, code = control.step, int(StopCode.INTERRUPTED)
+        message = f"interrupted by the operator ({getattr(interrupt, 'name', 'SIGINT')})"
+    except Exception as error:  # noqa: BLE001 - a failed CAN write, a bug: stop safely, keep it
+        steps, code = control.step, int(StopCode.ERROR)
+        message = f"error in the run loop: {type(error).__name__}: {error}"
+    return out[:steps], code, message

@@ -22,8 +22,8 @@ from edtest.control.preview import D_CYCLE_TIME_S, D_SPEED_KMH, D_SPEED_RPM, D_T
 from edtest.control.system import make_control
 from edtest.cycles import load_cycle
 from edtest.params import Termination, TestSetup
-from edtest.record import StopCode, StopReason
-from edtest.run.block import run_block
+from edtest.record import STOP_TEXT, StopCode, StopReason
+from edtest.run.block import run_phase
 from edtest.signals import (
     COL_CMD_SPEED_RPM,
     COL_CMD_TORQUE_NM,
@@ -31,7 +31,6 @@ from edtest.signals import (
     COL_MEAS_TORQUE_NM,
     COL_STATUS_BITS,
     COL_TIME_S,
-    N_CHANNELS,
 )
 from edtest.vehicle import compute_demand, vehicle_speed_kmh
 
@@ -78,23 +77,25 @@ def excitation_block(setup: TestSetup) -> tuple[np.ndarray, int]:
 
 
 def identify_latency(setup: TestSetup, bench: Any, *, max_delay_s: float = 0.4
-                     ) -> tuple[LatencyIdentification | None, StopReason | None]:
+                     ) -> tuple[LatencyIdentification | None, StopReason | None, np.ndarray]:
     """Run the excitation on ``bench`` and fit both latencies.
 
-    Returns the identification (None when a limit stopped the excitation) and that stop.
+    Returns the identification (None when a limit, a fault, an error or the operator stopped
+    the excitation), that stop, and the excitation's recorded rows (float64[n, N_CHANNELS]:
+    the run record's rows when it stopped there).
     """
     run_setup = replace(setup, termination=Termination(soc_threshold=-math.inf),
                         control=replace(setup.control, mode="none"))
     control = make_control(run_setup)
     control.meas[:] = bench.exchange(control.prepared_command())
+    bench.begin_phase("latency_identification")
     block, n_fit = excitation_block(setup)
-    pad = np.concatenate([block, np.repeat(block[-1:], 4, axis=0)])
-    out = np.zeros((block.shape[0], N_CHANNELS), dtype=np.float64)
-    steps, code = run_block(bench, pad, block.shape[0], control, out)
+    out, code, message = run_phase(bench, block, control)
     if code != 0:
-        t_stop = (steps - 1) * setup.control.dt_s
-        return None, StopReason(StopCode(code), f"latency identification: "
-                                f"{StopCode(code).name} at t = {t_stop:.2f} s", t_stop, 0)
+        t_stop = (out.shape[0] - 1) * setup.control.dt_s
+        what = message or STOP_TEXT[StopCode(code)]
+        return None, StopReason(StopCode(code), f"latency identification: {what} at "
+                                f"t = {t_stop:.2f} s", t_stop, 0), out
     rows = out[:n_fit]
     dt = setup.control.dt_s
     t = rows[:, COL_TIME_S]
@@ -107,7 +108,7 @@ def identify_latency(setup: TestSetup, bench: Any, *, max_delay_s: float = 0.4
                       valid=~near)
     torque = fit_delay(t, rows[:, COL_CMD_TORQUE_NM], rows[:, COL_MEAS_TORQUE_NM], dt,
                        max_delay_s, valid=~near)
-    return LatencyIdentification(speed, torque, n_fit * dt), None
+    return LatencyIdentification(speed, torque, n_fit * dt), None, out
 
 
 def with_identified(setup: TestSetup, ident: LatencyIdentification) -> TestSetup:

@@ -26,7 +26,7 @@ def identify_command(plan_path: Path, bench_spec: str, *, profile: Path | None =
     plan = load_plan(plan_path)
     setup = plan.to_setup(system)
     with open_bench(bench_spec, setup, profile=profile, realtime=realtime) as bench:
-        ident, stop = identify_latency(setup, bench)
+        ident, stop, _ = identify_latency(setup, bench)
     if ident is None:
         print(f"edtest identify: {stop.message if stop else 'stopped'}", file=out)
         return 1

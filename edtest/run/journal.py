@@ -8,6 +8,9 @@ streamed recording (:mod:`edtest.run.stream`). Entries, each with ``kind``:
     run's metadata, the wall-clock start (``started_unix``, s).
 ``segment``
     a recording file begins (``file``, ``first_row``: row index of its first row).
+``latency_identification``
+    the identified speed and torque path latencies with their uncertainties (when the plan
+    says ``control.latency: identify``; :mod:`edtest.run.identify`).
 ``torque_step``
     the torque-step test's arrays (when the plan runs one).
 ``cycle``

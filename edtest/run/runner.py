@@ -38,7 +38,7 @@ from edtest.control.system import ControlSystem, make_control
 from edtest.cycles import load_cycle
 from edtest.params import Termination, TestSetup
 from edtest.record import RunRecord, StopCode, StopReason
-from edtest.run.block import run_block
+from edtest.run.block import run_phase
 from edtest.run.loop import Progress, drive_cycles, initial_recording
 from edtest.run.recorder import ResumePoint, StreamSink
 from edtest.run.stream import RunStream
@@ -115,25 +115,15 @@ def run_torque_step(setup: TestSetup, bench: Bench
     _first_measurement(bench, control)
     bench.begin_phase("torque_step")
     block, first, last = torque_step_block(setup)
-    pad = np.concatenate([block, np.repeat(block[-1:], 4, axis=0)])
-    out = np.zeros((block.shape[0], N_CHANNELS), dtype=np.float64)
-    message = ""
-    try:
-        steps, code = run_block(bench, pad, block.shape[0], control, out)
-    except KeyboardInterrupt as interrupt:  # Ctrl-C, SIGTERM, SIGHUP: the record is kept
-        steps, code = control.step, int(StopCode.INTERRUPTED)
-        message = f"interrupted by the operator ({getattr(interrupt, 'name', 'SIGINT')})"
-    except Exception as error:  # noqa: BLE001 - a failed CAN write, a bug: stop safely, keep it
-        steps, code = control.step, int(StopCode.ERROR)
-        message = f"error in the run loop: {type(error).__name__}: {error}"
-    window = out[first:min(last, steps)]
+    rows, code, message = run_phase(bench, block, control)
+    steps = rows.shape[0]
+    window = rows[first:min(last, steps)]
     extras = {
         "time_s": window[:, COL_TIME_S] - window[0, COL_TIME_S] if len(window) else np.zeros(0),
         "cmd_torque_nm": window[:, COL_CMD_TORQUE_NM].copy(),
         "meas_torque_nm": window[:, COL_MEAS_TORQUE_NM].copy(),
         "step_time_s": float(STEP_SETTLE_S),
     }
-    rows = out[:steps]
     if code != 0:
         t = (steps - 1) * setup.control.dt_s
         what = message or StopCode(code).name
@@ -143,15 +133,16 @@ def run_torque_step(setup: TestSetup, bench: Bench
     return extras, None, rows, control.meas.copy()
 
 
-def _identify(setup: TestSetup, bench: Bench) -> tuple[TestSetup, dict[str, Any],
-                                                       StopReason | None]:
-    """Identify the latencies on the bench (``edtest.run.identify``); the setup that uses them."""
+def _identify(setup: TestSetup, bench: Bench
+              ) -> tuple[TestSetup, dict[str, Any], StopReason | None, np.ndarray]:
+    """Identify the latencies on the bench (``edtest.run.identify``); the setup that uses them,
+    the identification's extras, its stop (None: it ran to its end) and its rows."""
     from edtest.run.identify import identify_latency, with_identified
 
-    ident, stop = identify_latency(setup, bench)
+    ident, stop, rows = identify_latency(setup, bench)
     if ident is None:
-        return setup, {}, stop
-    return with_identified(setup, ident), ident.extras(), None
+        return setup, {}, stop, rows
+    return with_identified(setup, ident), ident.extras(), None, rows
 
 
 def _with_bench_fault(stop: StopReason, extras: dict[str, Any]) -> StopReason:
@@ -197,10 +188,6 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
                             setup.eds)
     block = demand_block(demand)
     extras: dict[str, Any] = {}
-    stop_early: StopReason | None = None
-    if setup.control.latency == "identify":  # before the run (again on resume: a restarted bench)
-        setup, extras["latency_identification"], stop_early = _identify(setup, bench)
-    control = make_control(setup)
     identity = getattr(bench, "identity", None)
     record_meta: dict[str, Any] = {
         "edtest_version": edtest.__version__,
@@ -218,13 +205,22 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
     record_meta.update(meta or {})
     if stream is not None and resume is None:
         stream.note({"kind": "meta", "meta": record_meta})
-    step_rows = np.zeros((0, N_CHANNELS))
+    stop_early: StopReason | None = None
+    early_phase, step_rows = "", np.zeros((0, N_CHANNELS))
+    if setup.control.latency == "identify":  # before the run (again on resume: a restarted bench)
+        setup, extras["latency_identification"], stop_early, step_rows = _identify(setup, bench)
+        early_phase = "latency_identification"
+        if stream is not None and stop_early is None:
+            stream.note({"kind": "latency_identification",
+                         "extras": extras["latency_identification"]})
+    control = make_control(setup)
     meas_after_step: np.ndarray | None = None
     if resume is not None:
         if resume.torque_step is not None:
             extras["torque_step"] = resume.torque_step
     elif stop_early is None and setup.torque_step is not None:
         extras["torque_step"], stop_early, step_rows, meas_after_step = run_torque_step(setup, bench)
+        early_phase = "torque_step"
         if stream is not None:
             stream.note({"kind": "torque_step", "extras": extras["torque_step"]})
     if stop_early is None:
@@ -247,9 +243,9 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
                               sink=None if stream is None else StreamSink(stream, bench),
                               first_cycle=0 if resume is None else resume.next_cycle)
         data, stop, done, wall = result.data, result.stop, result.cycles_completed, result.wall_s
-    else:  # stopped in the torque step: its rows are the record's (meta "phase" says so)
+    else:  # stopped before the cycles: that phase's rows are the record's (extras say which)
         data, stop, done, wall = step_rows, stop_early, 0, 0.0
-        extras["stopped_in_phase"] = "torque_step"
+        extras["stopped_in_phase"] = early_phase
     if stop.aborted:
         bench.safe_stop(stop.message)
     extras.update(bench.extras())

@@ -12,12 +12,18 @@ ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = ROOT / "testplans" / "bus_eds_map.yaml"
 
 
-def plan_data(**changes: Any) -> dict[str, Any]:
+def plan_data(realistic: bool = False, **changes: Any) -> dict[str, Any]:
     """The shipped plan as data, cut down to a quick sweep, with ``changes`` (dotted keys) applied.
 
-    A value of ``None`` deletes the key.
+    A value of ``None`` deletes the key. The simulated plant is the ideal one unless
+    ``realistic``: on it the EDS loses exactly what its declared map says, so the procedure's own
+    errors (settling, averaging, the grid) are measurable to 1e-9; the shipped plan runs on the
+    realistic plant, whose no-load losses, ripple and sensors the declared map does not hold
+    (``tests/characterise/test_realistic.py``).
     """
     data = yaml.safe_load(SHIPPED.read_text())
+    if not realistic:
+        data["plant"]["model"] = "ideal"
     data["vehicle"] = str(ROOT / "testplans" / "vehicles" / "ccbc_bus.yaml")
     c = data["characterisation"]
     c["map"]["speeds_rpm"] = [500, 1500, 2500, 3500]
@@ -38,11 +44,12 @@ def plan_data(**changes: Any) -> dict[str, Any]:
     return data
 
 
-def write_plan(tmp: Path, name: str = "char.yaml", text: str | None = None, **changes: Any) -> Path:
+def write_plan(tmp: Path, name: str = "char.yaml", text: str | None = None,
+               realistic: bool = False, **changes: Any) -> Path:
     """Write a plan file (``text`` as is, or the cut-down plan with ``changes``)."""
     path = tmp / name
-    path.write_text(text if text is not None else yaml.safe_dump(plan_data(**changes),
-                                                                 sort_keys=False))
+    path.write_text(text if text is not None else yaml.safe_dump(
+        plan_data(realistic, **changes), sort_keys=False))
     return path
 
 

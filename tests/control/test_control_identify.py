@@ -38,7 +38,7 @@ def test_fit_without_excitation_gives_no_uncertainty():
 def test_identification_on_the_ideal_plant_finds_the_implied_speed_latency():
     setup = TestSetup()
     with SimBench(setup) as bench:
-        ident, stop = identify_latency(setup, bench)
+        ident, stop, _ = identify_latency(setup, bench)
     assert stop is None
     speed_l, _ = implied_latency_s(setup.eds, setup.dyno, setup.delays)
     assert ident.speed.latency_s == pytest.approx(speed_l, abs=0.002)
@@ -50,7 +50,7 @@ def test_identification_on_the_ideal_plant_finds_the_implied_speed_latency():
 def test_identification_on_the_realistic_plant_is_not_the_hand_computed_figure():
     setup = replace(TestSetup(), bench_plant=REALISTIC_PLANT)
     with SimBench(setup) as bench:
-        ident, _ = identify_latency(setup, bench)
+        ident, _, _ = identify_latency(setup, bench)
     speed_l, _ = implied_latency_s(setup.eds, setup.dyno, setup.delays)
     # the PI loop, the shaft, the encoder gate and the filters: not the first-order figure
     assert abs(ident.speed.latency_s - speed_l) > 0.01
@@ -60,5 +60,5 @@ def test_identification_on_the_realistic_plant_is_not_the_hand_computed_figure()
     slow = replace(setup, bench_plant=replace(REALISTIC_PLANT, drive=replace(
         REALISTIC_PLANT.drive, setpoint_filter_s=0.040)))
     with SimBench(slow) as bench:
-        ident_slow, _ = identify_latency(slow, bench)
+        ident_slow, _, _ = identify_latency(slow, bench)
     assert ident_slow.speed.latency_s - ident.speed.latency_s == pytest.approx(0.030, abs=0.008)

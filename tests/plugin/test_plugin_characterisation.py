@@ -27,8 +27,8 @@ def test_bus_eds_map_passes_on_sim_and_writes_its_run_folder(pytester: pytest.Py
         "  points: 189 measured, 0 not settled, 7 skipped",
         "  high-efficiency zone * % (motoring * %, generating * %; declared map * %), peak "
         "efficiency * % at * rpm *",
-        "  continuous power * kW; measured vs declared map: mean 0.000, largest 0.000 efficiency "
-        "points",
+        # the realistic plant's EDS is not its declared map (tests/characterise/test_realistic.py)
+        "  continuous power * kW; measured vs declared map: mean 0.*, largest * efficiency points",
         "  checks: 5 passed, 0 failed",
     ])
     (folder,) = (pytester.path / "out").glob("bus_eds_map-*")
@@ -46,7 +46,9 @@ def test_bus_eds_map_passes_on_sim_and_writes_its_run_folder(pytester: pytest.Py
     assert 120.0 <= metrics["continuous_power_kw"] <= 250.0
     assert summary["verdict"] == "PASS"
     curve = {(e["speed_rpm"], e["quadrant"]): e for e in summary["characterisation"]["external"]}
-    assert curve[(2000.0, "motoring")]["mech_power_kw"] == pytest.approx(250.0, abs=0.5)
+    # the 250 kW envelope at the air gap, less the realistic EDS's no-load drag (friction,
+    # windage, iron loss: a few N*m at 2000 rpm) at the flange
+    assert 245.0 < curve[(2000.0, "motoring")]["mech_power_kw"] < 250.0
     assert len(summary["characterisation"]["points"]) == 189
     assert summary["identity"]["plan_sha256"] == edtest.plan.load_plan(PLAN).sha256
     head = (folder / "efficiency_map.csv").read_text().splitlines()[:6]

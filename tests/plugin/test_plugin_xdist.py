@@ -26,7 +26,7 @@ def test_folder_of_plans_on_two_workers(pytester: pytest.Pytester) -> None:
     result = pytester.runpytest_subprocess("-p", "xdist", "-n", "2", "--testplan", "plans",
                                            "--report-dir", "out", "--no-pdf", "-p",
                                            "no:cacheprovider")
-    result.assert_outcomes(passed=20)  # 10 checks in each plan
+    result.assert_outcomes(passed=22)  # 11 checks in each plan
     folders = sorted(p.name.rsplit("-", 2)[0] for p in (pytester.path / "out").iterdir())
     # one run (and one run folder) per plan: its checks went to one worker; no staging left
     assert folders == ["bus_a", "bus_b"]

@@ -19,6 +19,7 @@ from edtest.bench.sim import SimBench
 from edtest.checks.registry import run_checks
 from edtest.metrics.core import compute_metrics
 from edtest.plan import load_plan
+from edtest.report.formatting import fmt_num
 from edtest.report import write_comparison, write_run_folder
 from edtest.run.runner import run_test
 
@@ -62,7 +63,7 @@ def test_quick_plan_report(tmp_path: Path) -> None:
         np.testing.assert_allclose(sig.samples, record["meas_speed_kmh"], rtol=6e-8, atol=1e-6)
     html = (folder / "report.html").read_text(encoding="utf-8")
     assert plan.title in html
-    assert f"{metrics['consumption_kwh_per_100km'].value:.1f}" in html
+    assert f">{fmt_num(metrics['consumption_kwh_per_100km'].value)}<" in html  # 4 significant digits
     if shutil.which("pdftotext"):
         text = subprocess.run(["pdftotext", str(folder / "report.pdf"), "-"], check=True,
                               capture_output=True, text=True).stdout
