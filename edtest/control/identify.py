@@ -74,25 +74,46 @@ class LatencyFit:
     grid_rms: tuple[float, ...] = field(default=(), repr=False)
 
 
-def _residuals(t: np.ndarray, u: np.ndarray, y: np.ndarray, delays: np.ndarray,
-               keep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Residual RMS, gain and offset of the least-squares fit at each delay (rows ``keep``)."""
-    rms = np.full(delays.size, np.inf)
-    gains = np.zeros(delays.size)
-    offs = np.zeros(delays.size)
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    """a . b without BLAS: its threads, spinning on a loaded 2-core host, cost 25x the sum."""
+    return float(np.einsum("i,i->", a, b))
+
+
+def _residuals(u: np.ndarray, y: np.ndarray, n_delays: int, keep: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Residual RMS, gain and offset of the least-squares fit at each grid delay (rows ``keep``).
+
+    The samples are uniform in time and the grid is ``GRID_PER_STEP`` points per step, so the
+    command delayed by D = (q + f) dt, linearly interpolated, is
+    ``u[k - q] + f (u[k - q - 1] - u[k - q])`` (held at ``u[0]`` before the first sample, as
+    ``np.interp`` holds it): one pair of shifted copies per whole step q, and the sums of the
+    fit are quadratic in f, so all fractions of that step come from five dot products.
+    """
+    rms = np.full(n_delays, np.inf)
+    gains = np.zeros(n_delays)
+    offs = np.zeros(n_delays)
     y = y[keep]
     if y.size < 2:
         return rms, gains, offs
-    for i, d in enumerate(delays):
-        ud = np.interp(t - d, t, u)[keep]
-        um, ym = ud.mean(), y.mean()
-        du = ud - um
-        var = float(du @ du)
-        a = float(du @ (y - ym)) / var if var > 0.0 else 0.0
-        b = ym - a * um
-        r = y - (a * ud + b)
-        rms[i] = math.sqrt(float(r @ r) / r.size)
-        gains[i], offs[i] = a, b
+    ym = y.mean()
+    yc = y - ym
+    syy = _dot(yc, yc)
+    k = np.flatnonzero(keep)
+    for q in range(0, (n_delays - 1) // GRID_PER_STEP + 1):
+        m = np.arange(q * GRID_PER_STEP, min((q + 1) * GRID_PER_STEP, n_delays))
+        f = (m - q * GRID_PER_STEP) / GRID_PER_STEP
+        a_now = u[np.maximum(k - q, 0)]
+        step = u[np.maximum(k - q - 1, 0)] - a_now
+        a_mean, s_mean = a_now.mean(), step.mean()
+        ac, sc = a_now - a_mean, step - s_mean
+        # the delayed command ud = a_now + f step; its centred sums are quadratic in f
+        var = _dot(ac, ac) + 2.0 * f * _dot(ac, sc) + f * f * _dot(sc, sc)
+        cov = _dot(ac, yc) + f * _dot(sc, yc)
+        ok = var > 0.0
+        a = np.where(ok, cov / np.where(ok, var, 1.0), 0.0)
+        rss = np.maximum(syy - a * cov, 0.0)  # sum of (yc - a du)^2 at the least-squares a
+        rms[m] = np.sqrt(rss / y.size)
+        gains[m], offs[m] = a, ym - a * (a_mean + f * s_mean)
     return rms, gains, offs
 
 
@@ -116,7 +137,7 @@ def fit_delay(time_s: np.ndarray, command: np.ndarray, measured: np.ndarray, dt_
     Parameters
     ----------
     time_s
-        Sample times (uniform, step ``dt_s``), s.
+        Sample times, s: uniform, step ``dt_s`` (the fit shifts by whole and fractional steps).
     command, measured
         The command sent at each step and the measurement read at its start (same unit).
     dt_s
@@ -135,7 +156,7 @@ def fit_delay(time_s: np.ndarray, command: np.ndarray, measured: np.ndarray, dt_
     step = dt_s / GRID_PER_STEP
     delays = np.arange(0.0, max_delay_s + 0.5 * step, step)
     keep = np.ones(t.size, dtype=bool) if valid is None else np.asarray(valid, dtype=bool)
-    rms, gains, offs = _residuals(t, u, y, delays, keep)
+    rms, gains, offs = _residuals(u, y, delays.size, keep)
     d, j = _refine(delays, rms)
     full = float(np.ptp(u)) if u.size else 0.0
     seg_d: list[float] = []
@@ -144,7 +165,7 @@ def fit_delay(time_s: np.ndarray, command: np.ndarray, measured: np.ndarray, dt_
         sl = slice(s * n, (s + 1) * n)
         if n < 10 or full <= 0.0 or float(np.std(u[sl])) < MIN_SPREAD * full:
             continue
-        r, _, _ = _residuals(t[sl], u[sl], y[sl], delays, keep[sl])
+        r, _, _ = _residuals(u[sl], y[sl], delays.size, keep[sl])
         seg_d.append(_refine(delays, r)[0])
     resolution = step / math.sqrt(12.0)
     if len(seg_d) >= 3:

@@ -1,8 +1,9 @@
 """Small array helpers shared by the metric modules (private).
 
-A depletion record holds millions of rows in a row-major ``[n_steps, N_CHANNELS]`` array, so a
-column is a strided view; :class:`Columns` copies the channels a computation needs into
-contiguous arrays, once, so that every later pass over them is a fast, cache-friendly one.
+The run loop records column-major (``edtest.run.loop``): a channel is a contiguous view and
+nothing is copied. A row-major record (read back from a run folder, built by a test) has strided
+columns; :class:`Columns` then copies the channels a computation needs into contiguous arrays,
+once, so that every later pass over them is a fast, cache-friendly one.
 """
 
 from __future__ import annotations
@@ -45,7 +46,9 @@ def gather(data: np.ndarray, cols: list[int]) -> dict[int, np.ndarray]:
         Column index -> contiguous copy of ``data[:, col]``.
     """
     cols = sorted(set(cols))
-    if data.flags.f_contiguous or data.shape[0] < _COMPILED_MIN_ROWS or not cols:
+    columns_contiguous = data.dtype == np.float64 and data.strides[0] == data.itemsize
+    if columns_contiguous or data.shape[0] < _COMPILED_MIN_ROWS or not cols:
+        # a column-major record (the run loop's): every column is a view, nothing is copied
         return {c: np.ascontiguousarray(data[:, c], dtype=np.float64) for c in cols}
     out = np.empty((len(cols), data.shape[0]), dtype=np.float64)
     _gather_kernel(np.ascontiguousarray(data, dtype=np.float64), np.asarray(cols, np.int64), out)

@@ -16,8 +16,8 @@ commonly store them): half the disk and half the write time of float64 (about 5 
 20 channels for a depletion run). A run with
 ``--full-precision`` stores every channel in float64, bit for bit (:func:`stored_dtypes`).
 
-Both files are written in row chunks (:data:`CHUNK_ROWS`): the record is row-major, and turning
-a chunk into columns while it is in cache costs a fraction of copying whole strided columns.
+Both files are written in row chunks (:data:`CHUNK_ROWS`), each converted to its storage types
+on its own: the two writers run side by side, so a chunk is what each holds beyond the record.
 """
 
 from __future__ import annotations
@@ -38,8 +38,8 @@ from edtest.signals import CHANNELS, COL_TIME_S
 #: Channels stored as unsigned integers when their values allow it.
 INTEGER_CHANNELS: dict[str, type] = {"cycle_index": np.uint32, "status_bits": np.uint32}
 
-#: Rows per chunk when writing (1 Mi rows x 20 channels x 8 B = 168 MB of record).
-CHUNK_ROWS = 1 << 20
+#: Rows per chunk when writing (256 Ki rows x 20 channels x 4 B = 21 MB per chunk and writer).
+CHUNK_ROWS = 1 << 18
 
 
 def channel_dtypes(record: RunRecord, float_dtype: type) -> list[np.dtype]:

@@ -5,9 +5,11 @@ across a cycle's end) so that between chunks it can report progress and take Ctr
 writes straight into a preallocated recording (grown, rarely, when the run outlasts the estimate
 from the first cycle's SOC drop). Whatever stops the run, every recorded row is kept.
 
-Recording: float64 for every channel. A whole CCBC depletion (~3 M steps of 10 ms) is ~0.5 GB,
-well inside this machine, and float64 keeps the time column exact (float32 would round 30 000 s
-to 2 ms).
+Recording: float64 for every channel, column-major (each channel contiguous): the loop writes
+a step's channels into as many sequential streams, and every later reader (the metrics, the
+figures, the data files) takes a channel as a view instead of copying it out of the rows. A whole
+CCBC depletion (5.5 M steps of 10 ms) is 0.88 GB; float64 keeps the time column exact (float32
+would round 30 000 s to 2 ms).
 """
 
 from __future__ import annotations
@@ -48,7 +50,8 @@ class LoopSink(Protocol):
 
 
 def _alloc_rows(n_rows: int, *, populate_pages: bool = True) -> np.ndarray:
-    """An uninitialised float64[n_rows, N_CHANNELS], its pages mapped up front where possible.
+    """An uninitialised float64[n_rows, N_CHANNELS], column-major (Fortran order), its pages
+    mapped up front where possible.
 
     On Linux an anonymous mapping with MAP_POPULATE maps all pages in one system call, about
     twice as fast on this machine as faulting them in one by one while the kernel writes rows.
@@ -61,14 +64,14 @@ def _alloc_rows(n_rows: int, *, populate_pages: bool = True) -> np.ndarray:
     if populate and n_bytes >= 1 << 24:
         try:
             buf = mmap.mmap(-1, n_bytes, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS | populate)
-            return np.frombuffer(buf, dtype=np.float64).reshape(n_rows, N_CHANNELS)
+            return np.frombuffer(buf, dtype=np.float64).reshape(N_CHANNELS, n_rows).T
         except (OSError, ValueError):
             pass
-    return np.empty((n_rows, N_CHANNELS), dtype=np.float64)
+    return np.empty((n_rows, N_CHANNELS), dtype=np.float64, order="F")
 
 
 class Recording:
-    """Rows of a run in one growing float64 array; chunks write into views of it."""
+    """Rows of a run in one growing column-major float64 array; chunks write into views of it."""
 
     def __init__(self, capacity: int) -> None:
         self._data = _alloc_rows(max(capacity, 1))
