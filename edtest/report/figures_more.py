@@ -12,6 +12,7 @@ from edtest.constants import PCT_PER_UNIT
 from edtest.metrics.tracking import tracking_error
 from edtest.report import plotstyle as ps
 from edtest.report.effmap import load_map, map_display_name, operating_grid, torque_envelope
+from edtest.report.figures_ident import identification_figure
 from edtest.report.formatting import fmt_num
 from edtest.report.plotstyle import FigureSpec
 from edtest.signals import (
@@ -210,4 +211,5 @@ def torque_step_figure(plots: RunPlots) -> FigureSpec | None:
 def more_figures(plots: RunPlots) -> list[Callable[[], FigureSpec | None]]:
     """The makers of this module, bound to ``plots``, in report order."""
     return [lambda: effmap_figure(plots), lambda: preview_figure(plots),
+            lambda: identification_figure(plots.record, plots.dir),
             lambda: torque_step_figure(plots)]

@@ -12,7 +12,7 @@ it alone and prints the plan lines.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -37,6 +37,8 @@ from edtest.vehicle import compute_demand, vehicle_speed_kmh
 #: Ramp-down after the excitation, rpm/s, and the settling time at standstill, s.
 RAMP_RPM_PER_S = 1000.0
 SETTLE_S = 1.0
+#: Length of the excerpt of the excitation the report shows (its liveliest stretch), s.
+EXCERPT_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -46,13 +48,34 @@ class LatencyIdentification:
     speed: LatencyFit
     torque: LatencyFit
     excitation_s: float
+    excerpt: dict[str, list[float]] = field(default_factory=dict)
     method: str = ("the cycle's first seconds driven without preview; delay of the measurement "
                    "behind the command by least squares (edtest.control.identify)")
 
     def extras(self) -> dict[str, Any]:
-        """Plain data for the run record's extras (and the report)."""
+        """Plain data for the run record's extras (and the report): both fits (with their
+        residual curves), the excitation's length and an excerpt of its data."""
         return {"speed": asdict(self.speed), "torque": asdict(self.torque),
-                "excitation_s": self.excitation_s, "method": self.method}
+                "excitation_s": self.excitation_s, "excerpt": self.excerpt,
+                "method": self.method}
+
+
+def excerpt(rows: np.ndarray, dt_s: float, length_s: float = EXCERPT_S) -> dict[str, list[float]]:
+    """The liveliest ``length_s`` of the excitation (largest spread of the speed command):
+    time from the excitation's start (s), speed commands and measurements (rpm), torque
+    commands and measurements (N*m), every sample."""
+    n = min(rows.shape[0], max(2, int(round(length_s / dt_s))))
+    if rows.shape[0] == 0:
+        return {}
+    cmd = rows[:, COL_CMD_SPEED_RPM]
+    starts = np.arange(0, rows.shape[0] - n + 1, max(1, n // 4))
+    first = int(starts[np.argmax([np.ptp(cmd[a:a + n]) for a in starts])])
+    sl = slice(first, first + n)
+    return {"time_s": rows[sl, COL_TIME_S].tolist(),
+            "cmd_speed_rpm": rows[sl, COL_CMD_SPEED_RPM].tolist(),
+            "meas_speed_rpm": rows[sl, COL_MEAS_SPEED_RPM].tolist(),
+            "cmd_torque_nm": rows[sl, COL_CMD_TORQUE_NM].tolist(),
+            "meas_torque_nm": rows[sl, COL_MEAS_TORQUE_NM].tolist()}
 
 
 def excitation_block(setup: TestSetup) -> tuple[np.ndarray, int]:
@@ -108,7 +131,7 @@ def identify_latency(setup: TestSetup, bench: Any, *, max_delay_s: float = 0.4
                       valid=~near)
     torque = fit_delay(t, rows[:, COL_CMD_TORQUE_NM], rows[:, COL_MEAS_TORQUE_NM], dt,
                        max_delay_s, valid=~near)
-    return LatencyIdentification(speed, torque, n_fit * dt), None, out
+    return LatencyIdentification(speed, torque, n_fit * dt, excerpt(rows, dt)), None, out
 
 
 def with_identified(setup: TestSetup, ident: LatencyIdentification) -> TestSetup:
