@@ -224,6 +224,9 @@ class BatteryParams:
     # "rint" (OCV(SOC) and resistance_ohm) or "thevenin" (the tables of ``thevenin``).
     model: str = "rint"
     thevenin: TheveninParams | None = None
+    # What SOC counts (edtest.plant.battery.SOC_BASES): "terminal" energy U*I (the paper),
+    # "internal" energy OCV*I (the pack's I^2 R loss comes off the SOC) or "coulomb" charge I.
+    soc_basis: str = "terminal"
 
 
 @dataclass(frozen=True)

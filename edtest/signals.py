@@ -34,7 +34,7 @@ CHANNELS: tuple[Channel, ...] = (
     Channel("dc_voltage_v", "V", "measured DC-link voltage at the battery simulator"),
     Channel("dc_current_a", "A", "measured DC current (positive = discharge)"),
     Channel("dc_power_w", "W", "DC power U*I (positive = discharge)"),
-    Channel("soc", "1", "battery model state of charge, by energy (0..1)"),
+    Channel("soc", "1", "battery model state of charge (0..1), on the plan's battery.soc_basis"),
     Channel("ocv_v", "V", "battery model open-circuit voltage sent to the battery simulator"),
     Channel("winding_temp_c", "degC", "measured motor winding temperature"),
     Channel("inverter_temp_c", "degC", "measured motor-controller (inverter) temperature"),

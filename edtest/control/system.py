@@ -3,8 +3,9 @@
 Each control step k (time t_k = step * dt, exact from the integer step count), with the newest
 measurement vector from the bench, ``control_step``:
 
-1. updates the battery model's SOC from the measured DC power over the last step,
-   SOC -= U I dt / E_a (edtest.plant.battery.soc_step; a charge raises it);
+1. updates the battery model's SOC from the measured DC current over the last step on the plan's
+   ``battery.soc_basis``: SOC -= U I dt / E_a (terminal, the paper), OCV I dt / E_a (internal) or
+   I dt / Q (coulomb) (edtest.plant.battery.soc_step_basis; a charge raises it);
 2. decides every stop rule in one function (edtest.control.monitor.stop_rule): limits and
    faults, SOC threshold, time limit, cycle count;
 3. runs the controller (edtest.control.preview) for the dyno speed and EDS torque commands;
@@ -43,7 +44,14 @@ from edtest.control.preview import (
 )
 from edtest.errors import ModelError
 from edtest.params import BatteryParams, ControlParams, Termination, TestSetup
-from edtest.plant.battery import charge_limit_a, interp_table, ocv_v, soc_step
+from edtest.plant.battery import (
+    SOC_BASES,
+    charge_capacity_as,
+    charge_limit_a,
+    interp_table,
+    ocv_v,
+    soc_step_basis,
+)
 from edtest.plant.battery_models import MODEL_THEVENIN, battery_model
 from edtest.plant.thevenin import MAX_PAIRS, interp_2d, pack_temp_step, rc_step
 from edtest.signals import (
@@ -111,6 +119,8 @@ class ControlDerived:
     trace_lost_s: float  # off the trace this long in a row ends the test (inf: never)
     max_distance_m: float  # the plan's distance (inf: none)
     stop_on_request: float  # 1: a stop request of the battery simulator / EDS ends the test
+    soc_basis: float  # edtest.plant.battery.SOC_BASIS_*
+    capacity_as: float  # Q = E_a / mean OCV, A*s (the coulomb basis)
 
 
 @dataclass(frozen=True)
@@ -131,6 +141,7 @@ class ControlVars:
     cycles_end_step: float = math.inf
     off_trace_s: float = 0.0  # measured speed off the trace's tolerance band, in a row, s
     distance_m: float = 0.0  # measured speed integrated, m
+    ocv_v: float = 0.0  # OCV the battery simulator was last set to, V (the internal SOC basis)
 
 
 #: Parameter vector ``ControlConstants.p``: the float fields of ControlParams, BatteryParams (BAT_*),
@@ -226,6 +237,8 @@ def make_control(setup: TestSetup, *, mode: str | None = None) -> ControlSystem:
         trace_lost_s=math.inf if term.trace_lost_after_s is None else term.trace_lost_after_s,
         max_distance_m=math.inf if term.max_distance_km is None else term.max_distance_km * M_PER_KM,
         stop_on_request=1.0 if term.stop_on_request else 0.0,
+        soc_basis=float(_soc_basis(b.soc_basis)),
+        capacity_as=charge_capacity_as(b.capacity_wh * J_PER_WH, b.ocv_soc, b.ocv_v),
         **_thevenin_slots(b))
     p = CONTROL_PARAMS.pack(control=c, battery=b, termination=term, derived=derived)
     model = ControlConstants(p, limit_vector(setup.limits), np.asarray(b.ocv_soc, dtype=np.float64),
@@ -236,6 +249,14 @@ def make_control(setup: TestSetup, *, mode: str | None = None) -> ControlSystem:
     state = CONTROL_STATE.pack(state=ControlVars(soc=b.initial_soc, pack_temp_c=pack_temp))
     return ControlSystem(model, state, np.zeros(N_MEAS, dtype=np.float64),
                          np.zeros(N_CMD, dtype=np.float64))
+
+
+def _soc_basis(name: str) -> int:
+    try:
+        return SOC_BASES[name]
+    except KeyError:
+        raise ModelError(f"battery.soc_basis {name!r}: expected one of "
+                         f"{', '.join(SOC_BASES)}") from None
 
 
 def _thevenin_slots(b: BatteryParams) -> dict[str, float]:
@@ -292,6 +313,7 @@ def battery_command(cm: ControlConstants, cs: np.ndarray, soc: float, cmd: np.nd
         ocv = ocv_v(soc, cm.ocv_soc, cm.ocv_v)
         cmd[CMD_BAT_VOLTAGE_V] = ocv
         cmd[CMD_BAT_RESISTANCE_OHM] = p[CP.BAT_RESISTANCE_OHM]
+    cs[CS.OCV_V] = ocv
     cmd[CMD_BAT_MAX_DISCHARGE_A] = p[CP.BAT_MAX_DISCHARGE_CURRENT_A]
     cmd[CMD_BAT_MAX_CHARGE_A] = charge_limit_a(soc, p[CP.BAT_MAX_CHARGE_CURRENT_A],
                                                p[CP.BAT_CHARGE_TAPER_START_SOC])
@@ -353,7 +375,8 @@ def control_step(k: int, demand: np.ndarray, cm: ControlConstants, cs: np.ndarra
     t = step * dt
     u = meas[MEAS_DC_VOLTAGE_V]
     i = meas[MEAS_DC_CURRENT_A]
-    soc = soc_step(cs[CS.SOC], u, i, dt, p[CP.CAPACITY_J])
+    soc = soc_step_basis(cs[CS.SOC], p[CP.SOC_BASIS], u, cs[CS.OCV_V], i, dt, p[CP.CAPACITY_J],
+                         p[CP.CAPACITY_AS])
     cs[CS.SOC] = soc
 
     meas_kmh = meas[MEAS_SPEED_RPM] * p[CP.KMH_PER_RPM]

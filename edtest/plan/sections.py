@@ -227,6 +227,10 @@ class BatteryModel(Section):
     model: str = Field("rint", description="battery model the control system runs: rint, "
                        "thevenin or an installed plug-in (edtest plugins)")
     thevenin: TheveninModel | None = None
+    soc_basis: Literal["terminal", "internal", "coulomb"] = Field(
+        "terminal", description="what SOC counts: 'terminal' energy U*I (the paper), "
+        "'internal' energy OCV*I (the pack's I^2 R loss comes off the SOC), 'coulomb' charge I "
+        "(Q = E_a / mean OCV), as battery simulators and BMSs count")
 
     @model_validator(mode="after")
     def _model(self) -> BatteryModel:

@@ -141,6 +141,7 @@ def battery_params(battery: BatteryModel) -> BatteryParams:
         max_voltage_v=battery.max_voltage_v,
         model=battery.model,
         thevenin=None if battery.thevenin is None else thevenin_params(battery.thevenin),
+        soc_basis=battery.soc_basis,
     )
 
 

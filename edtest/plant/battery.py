@@ -27,6 +27,7 @@ run as ordinary Python when called from Python and are compiled into the simulat
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numba.extending import register_jitable
@@ -145,6 +146,56 @@ def soc_step(soc: float, voltage_v: float, current_a: float, dt_s: float,
         Energy capacity E_a, J.
     """
     return soc - voltage_v * current_a * dt_s / capacity_j
+
+
+#: SOC bases (``battery.soc_basis``): what one unit of SOC counts.
+SOC_BASIS_TERMINAL = 0  # energy at the terminals, integral of U I dt / E_a (the paper)
+SOC_BASIS_INTERNAL = 1  # energy of the cells, integral of OCV I dt / E_a (the I^2 R loss counts)
+SOC_BASIS_COULOMB = 2  # charge, integral of I dt / Q (as battery simulators and BMSs count)
+SOC_BASES = {"terminal": SOC_BASIS_TERMINAL, "internal": SOC_BASIS_INTERNAL,
+             "coulomb": SOC_BASIS_COULOMB}
+
+
+@register_jitable
+def soc_step_basis(soc: float, basis: float, voltage_v: float, ocv_v: float, current_a: float,
+                   dt_s: float, capacity_j: float, capacity_as: float) -> float:
+    """SOC over one step on the plan's basis (``SOC_BASIS_*``).
+
+    Terminal: SOC - U I dt / E_a (:func:`soc_step`, the paper). Internal: SOC - OCV I dt / E_a:
+    on discharge the cells give OCV I, of which R I^2 heats the pack, so a step costs more SOC than
+    its terminal energy (the terminal basis overstates the range by that loss). Coulomb:
+    SOC - I dt / Q with Q = E_a / mean OCV, A*s.
+
+    Parameters
+    ----------
+    soc
+        State of charge before the step, 0..1.
+    basis
+        ``SOC_BASIS_*`` code.
+    voltage_v, ocv_v, current_a
+        Terminal voltage (V), open-circuit voltage the simulator was set to (V) and current
+        (A, + = discharge) over the step.
+    dt_s
+        Step, s.
+    capacity_j, capacity_as
+        Energy capacity E_a (J) and charge capacity Q (A*s).
+    """
+    if basis == SOC_BASIS_COULOMB:
+        return soc - current_a * dt_s / capacity_as
+    if basis == SOC_BASIS_INTERNAL:
+        return soc - ocv_v * current_a * dt_s / capacity_j
+    return soc_step(soc, voltage_v, current_a, dt_s, capacity_j)
+
+
+def charge_capacity_as(capacity_j: float, ocv_soc: Sequence[float] | np.ndarray,
+                       ocv_table_v: Sequence[float] | np.ndarray) -> float:
+    """Q = E_a / mean OCV over SOC 0..1 (trapezoidal over the table), A*s: the charge that, drawn
+    at the open-circuit voltage, gives the energy capacity."""
+    soc = np.asarray(ocv_soc, dtype=np.float64)
+    v = np.asarray(ocv_table_v, dtype=np.float64)
+    grid = np.linspace(0.0, 1.0, 1001)
+    mean_v = float(np.mean(np.interp(grid, soc, v)))
+    return capacity_j / mean_v
 
 
 @register_jitable

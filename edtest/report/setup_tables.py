@@ -142,8 +142,17 @@ def battery_table(setup: TestSetup) -> list[Row]:
         _row("Maximum discharge current", "I<sub>max</sub>", b.max_discharge_current_a, "A"),
         _row("Maximum charge current", "", b.max_charge_current_a, "A"),
         _row("Initial SOC", "SOC<sub>0</sub>", b.initial_soc * PCT_PER_UNIT, "%"),
+        _row("SOC basis", "", b.soc_basis, "", SOC_BASIS_TEXT.get(b.soc_basis, "")),
         _row("Voltage window", "", f"{b.min_voltage_v:.0f} … {b.max_voltage_v:.0f}", "V"),
     ]
+
+
+#: What each SOC basis counts (``battery.soc_basis``; edtest.plant.battery.soc_step_basis).
+SOC_BASIS_TEXT = {
+    "terminal": "SOC −= U·I·dt / E_a: terminal energy (the paper)",
+    "internal": "SOC −= OCV·I·dt / E_a: cell energy, the I²R loss counts",
+    "coulomb": "SOC −= I·dt / Q, Q = E_a / mean OCV: charge, as a BMS counts",
+}
 
 
 def ocv_rows(setup: TestSetup) -> list[tuple[float, float]]:
