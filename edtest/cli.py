@@ -244,7 +244,7 @@ def _fit_battery(args: argparse.Namespace) -> int:
 
 
 def _identify(args: argparse.Namespace) -> int:
-    from edtest.run.identify_cli import identify_command
+    from edtest.identify_cli import identify_command
 
     return identify_command(Path(args.plan), args.bench, system=args.system,
                             profile=None if args.bench_profile is None else Path(args.bench_profile))

@@ -26,6 +26,8 @@ and ``--bench avl:192.168.0.10`` runs a plan on it, with no change in edtest.
 
 from __future__ import annotations
 
+import difflib
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib.metadata import EntryPoint, entry_points
@@ -94,6 +96,30 @@ def battery_models() -> dict[str, EntryPoint]:
     return _group(GROUP_BATTERY_MODELS)
 
 
+def check_bare_name(spec: str, benches: tuple[str, ...] = ("sim", "virtual")) -> None:
+    """A bare ``--bench`` name (no ``:``) that is no installed bench is a SocketCAN channel only
+    when it is named like one (can0, vcan1, slcan0) or this machine has a network interface of
+    that name; anything else (``simm``) is one line listing the choices.
+
+    Raises
+    ------
+    BenchConnectionError
+        The name is neither.
+    """
+    import can  # python-can only when a bare name is judged
+
+    name = spec.strip()
+    if re.fullmatch(r"(v|sl|x)?can\d+", name) or (
+            "/" not in name and Path("/sys/class/net", name).exists()):
+        return
+    close = difflib.get_close_matches(name, list(benches) + ["can0", "vcan0"], n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    raise BenchConnectionError(
+        f"bench {spec}: not a bench{hint}; expected {', '.join(benches)}, a SocketCAN channel "
+        "(can0, vcan0, slcan0, or a CAN interface of this machine) or <interface>:<channel> "
+        f"with interface one of {', '.join(sorted(can.interfaces.VALID_INTERFACES))}")
+
+
 def resolve_bench(spec: str) -> tuple[EntryPoint, str]:
     """``--bench`` spec -> (the bench's entry point, its ARGS).
 
@@ -115,8 +141,6 @@ def resolve_bench(spec: str) -> tuple[EntryPoint, str]:
     if name in found:
         return found[name], args
     if not sep and BARE_NAME_BENCH in found:
-        from edtest.bench.factory import check_bare_name
-
         check_bare_name(spec, tuple(sorted(n for n in found if n != BARE_NAME_BENCH)))
         return found[BARE_NAME_BENCH], text
     import can

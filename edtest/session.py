@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 from edtest.checks.registry import run_checks
 from edtest.checks.result import CheckResult
 from edtest.errors import BenchConnectionError
+from edtest.report.formatting import hms
 
 if TYPE_CHECKING:
     from edtest.metrics import Metric
@@ -477,14 +478,6 @@ class ProgressLine:
         """Clear the overwritten line on a terminal."""
         if self.shown and self.tty:
             self.write("\r" + " " * 80 + "\r", False)
-
-
-def hms(seconds: float | None) -> str:
-    """``h:mm:ss`` of a duration in s (``--:--:--`` when unknown)."""
-    if seconds is None or not math.isfinite(seconds):
-        return "--:--:--"
-    s = int(round(max(0.0, seconds)))
-    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
 
 
 @dataclass

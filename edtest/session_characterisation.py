@@ -15,7 +15,7 @@ from typing import Any
 
 from edtest.checks.registry import run_checks
 from edtest.errors import BenchConnectionError
-from edtest.session import hms
+from edtest.report.formatting import hms
 
 
 def _progress(label: str, line: Any) -> Callable[[str], None] | None:

@@ -55,6 +55,7 @@ LAYERS: dict[str, int] = {
     "fit": 10,  # identification tools (edtest fit-battery)
     # the composition root and its adapters
     "session": 11, "cli": 11, "pytest_plugin": 11, "__main__": 11, "session_characterisation": 11,
+    "identify_cli": 11,  # edtest identify: plan + bench + the identification run, a root
     "runfolder": 11,  # a run folder's life (streamed, reported, resumed): joins run and report
     "sweep": 11,  # edtest sweep: variants of a plan through the session, on Dask
 }

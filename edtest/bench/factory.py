@@ -23,10 +23,8 @@ naming the bench, the interface and channel, and what to check.
 
 from __future__ import annotations
 
-import difflib
 import errno
 import logging
-import re
 import tempfile
 import uuid
 from datetime import UTC, datetime
@@ -39,7 +37,7 @@ from edtest.bench.base import Bench, BenchIdentity
 from edtest.bench.profile import BenchProfile, load_profile
 from edtest.errors import BenchConnectionError
 from edtest.params import TestSetup
-from edtest.plugins import BenchFactory, BenchRequest, resolve_bench
+from edtest.plugins import BenchFactory, BenchRequest, check_bare_name, resolve_bench
 
 if TYPE_CHECKING:
     from edtest.bench.can import CanBench
@@ -77,28 +75,6 @@ def parse_bench_spec(spec: str) -> tuple[str, str]:
     if not channel:
         raise BenchConnectionError(f"bench {spec}: no channel after '{interface}:'")
     return interface, channel
-
-
-def check_bare_name(spec: str, benches: tuple[str, ...] = ("sim", "virtual")) -> None:
-    """A bare ``--bench`` name (no ``:``) that is no installed bench is a SocketCAN channel only
-    when it is named like one (can0, vcan1, slcan0) or this machine has a network interface of
-    that name; anything else (``simm``) is one line listing the choices.
-
-    Raises
-    ------
-    BenchConnectionError
-        The name is neither.
-    """
-    name = spec.strip()
-    if re.fullmatch(r"(v|sl|x)?can\d+", name) or (
-            "/" not in name and Path("/sys/class/net", name).exists()):
-        return
-    close = difflib.get_close_matches(name, list(benches) + ["can0", "vcan0"], n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    raise BenchConnectionError(
-        f"bench {spec}: not a bench{hint}; expected {', '.join(benches)}, a SocketCAN channel "
-        "(can0, vcan0, slcan0, or a CAN interface of this machine) or <interface>:<channel> "
-        f"with interface one of {', '.join(sorted(can.interfaces.VALID_INTERFACES))}")
 
 
 def open_bus(spec: str, *, bitrate: int | None = None) -> can.BusABC:

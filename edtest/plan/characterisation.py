@@ -20,12 +20,15 @@ these sections of its own (see ``testplans/bus_eds_map.yaml``)::
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, SerializeAsAny, model_validator
 
+from edtest.characterise.setup import voltage_source
 from edtest.checks.registry import CheckParams
+from edtest.params import ControlParams, Termination, TestSetup
 from edtest.plan.model import PlanBase
 from edtest.plan.sections import (
     BatteryModel,
@@ -40,6 +43,13 @@ from edtest.plan.sections import (
     Section,
     VehicleModel,
     _increasing,
+)
+from edtest.plan.setup import (
+    bench_plant_params,
+    delay_params,
+    dyno_params,
+    eds_params,
+    limit_params,
 )
 
 Fraction1 = Annotated[float, Field(ge=-1, le=1)]
@@ -230,8 +240,6 @@ class CharacterisationPlan(PlanBase):
 
     def to_setup(self, system: str | None = None):
         """The bench set-up: the EDS, the plant, the limits, the battery simulator's limits."""
-        from edtest.characterise.setup import characterisation_setup
-
         return characterisation_setup(self)
 
     def reference(self):
@@ -283,3 +291,27 @@ def describe(plan: CharacterisationPlan) -> list[str]:
             f"  grid {len(m.speeds_rpm)} speeds x {torques}; settle {m.settle.window_s:g} s window, "
             f"time-out {m.settle.timeout_s:g} s; measure {m.measure_s:g} s; phases: "
             + ", ".join(phases)]
+
+
+def characterisation_setup(plan: Any, voltage_v: float | None = None) -> TestSetup:
+    """The bench set-up of a :class:`~edtest.plan.characterisation.CharacterisationPlan`.
+
+    Parameters
+    ----------
+    voltage_v
+        DC voltage of the battery simulator (default: the map's first voltage).
+    """
+    c = plan.characterisation
+    setup = TestSetup(
+        cycle="characterisation",
+        eds=eds_params(plan.eds),
+        dyno=dyno_params(plan.plant), delays=delay_params(plan.plant),
+        bench_plant=bench_plant_params(plan.plant),  # plant.model: realistic (default) or ideal
+        control=ControlParams(mode="none", dt_s=plan.control.step_s, speed_latency_s=0.0,
+                              torque_latency_s=0.0, speed_feedback_gain=0.0,
+                              torque_feedback_gain=0.0),
+        limits=limit_params(plan.limits),
+        termination=Termination(soc_threshold=-math.inf),
+    )
+    v = voltage_v if voltage_v is not None else c.map.dc_voltages_v[0]
+    return voltage_source(setup, v, c.bsim.max_discharge_current_a, c.bsim.max_charge_current_a)

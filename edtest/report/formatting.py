@@ -126,3 +126,11 @@ def safe_filename(text: str, default: str = "run") -> str:
 def mpl_text(text: Any) -> str:
     """Free text for a matplotlib label: shown literally (no mathtext, no markup)."""
     return str(text).replace("$", r"\$")
+
+
+def hms(seconds: float | None) -> str:
+    """``h:mm:ss`` of a duration in s (``--:--:--`` when unknown)."""
+    if seconds is None or not math.isfinite(seconds):
+        return "--:--:--"
+    s = int(round(max(0.0, seconds)))
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"

@@ -16,7 +16,7 @@ import math
 import time
 from collections.abc import Callable
 
-from edtest.session import hms
+from edtest.report.formatting import hms
 
 BAR_WIDTH = 20
 

@@ -4,7 +4,7 @@ import io
 from pathlib import Path
 
 from edtest.cli import main
-from edtest.run.identify_cli import identify_command
+from edtest.identify_cli import identify_command
 
 PLANS = Path(__file__).resolve().parents[2] / "testplans"
 
