@@ -155,7 +155,7 @@ def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
     extras: dict[str, Any] = {}
     ident = jr.last(entries, "latency_identification")
     if ident is not None:  # the run's controller used the identified latencies
-        extras["latency_identification"] = ident["extras"]
+        extras["latency_identification"] = jr.unplain(ident["extras"])
         setup = replace(setup, control=replace(
             setup.control, speed_latency_s=float(ident["extras"]["speed"]["latency_s"]),
             torque_latency_s=float(ident["extras"]["torque"]["latency_s"])))

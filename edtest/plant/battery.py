@@ -7,7 +7,7 @@ Two users share these pure functions:
 - the **battery simulator** (the DC source of the bench, ``edtest.plant.plant``) delivers the
   current the EDS draws at the voltage that state implies.
 
-Equations (the paper's battery, DESIGN.md)::
+Equations (the paper's battery, docs/design.md)::
 
     U = OCV(SOC) - I R                          V, I in A (+ = discharge), R in ohm
     P = U I = (OCV - I R) I                     W (+ = discharge)

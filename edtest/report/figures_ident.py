@@ -8,6 +8,7 @@ against the delay searched with the chosen delay D marked, and an excerpt of the
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -57,8 +58,8 @@ def identification_figure(record: Any, out_dir: Any) -> FigureSpec | None:
         bottom.set_ylabel(label)
         ps.pad_ylim(bottom)
         ps.legend_above(bottom, ncols=2)
-        unc = fit.get("uncertainty_s")
-        unc_text = "n/a" if unc is None or not np.isfinite(unc) else _ms(unc)
+        unc = float(fit.get("uncertainty_s") or math.nan)
+        unc_text = _ms(unc) if math.isfinite(unc) else "n/a (too little excitation)"
         lines.append(f"{key} path: latency L = {_ms(fit['latency_s'])} ms ± {unc_text} ms "
                      f"(1σ; D = {_ms(fit['delay_s'])} ms less half a control step)")
     ps.save_svg(fig, out_dir / "latency_identification.svg")

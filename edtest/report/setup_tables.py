@@ -149,9 +149,9 @@ def battery_table(setup: TestSetup) -> list[Row]:
 
 #: What each SOC basis counts (``battery.soc_basis``; edtest.plant.battery.soc_step_basis).
 SOC_BASIS_TEXT = {
-    "terminal": "SOC −= U·I·dt / E_a: terminal energy (the paper)",
-    "internal": "SOC −= OCV·I·dt / E_a: cell energy, the I²R loss counts",
-    "coulomb": "SOC −= I·dt / Q, Q = E_a / mean OCV: charge, as a BMS counts",
+    "terminal": Markup("SOC −= U·I·dt / E<sub>a</sub>: terminal energy (the paper)"),
+    "internal": Markup("SOC −= OCV·I·dt / E<sub>a</sub>: cell energy, the I²R loss counts"),
+    "coulomb": Markup("SOC −= I·dt / Q, Q = E<sub>a</sub> / mean OCV: charge, as a BMS counts"),
 }
 
 

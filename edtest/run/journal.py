@@ -61,6 +61,21 @@ def plain(value: Any) -> Any:
     return value
 
 
+#: How :func:`plain` writes the non-finite floats.
+NON_FINITE = {"inf": math.inf, "-inf": -math.inf, "nan": math.nan}
+
+
+def unplain(value: Any) -> Any:
+    """Data written by :func:`plain` with its non-finite floats back as floats (nested)."""
+    if isinstance(value, str):
+        return NON_FINITE.get(value, value)
+    if isinstance(value, dict):
+        return {k: unplain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [unplain(v) for v in value]
+    return value
+
+
 def as_array(values: list[Any]) -> np.ndarray:
     """A saved vector (or nested list) back as float64 (``"inf"``/``"nan"`` included)."""
     return np.array(values, dtype=np.float64)

@@ -1,4 +1,4 @@
-"""The vehicle model: driving cycle -> motor speed and torque demand (DESIGN.md equations).
+"""The vehicle model: driving cycle -> motor speed and torque demand (docs/design.md equations).
 
 >>> from edtest.cycles import load_cycle
 >>> from edtest.params import VehicleParams, ConversionParams, EdsParams

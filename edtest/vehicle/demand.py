@@ -1,4 +1,4 @@
-"""Cycle -> motor demand: the paper's "joint cycle conversion" (DESIGN.md, equations).
+"""Cycle -> motor demand: the paper's "joint cycle conversion" (docs/design.md, equations).
 
 At each sample t of the cycle (its own samples; resample the cycle first for a control step):
 

@@ -1,6 +1,6 @@
 """Speed relations of the driveline, and the cycle's own acceleration and distance.
 
-V in km/h, N in rpm, r in m (DESIGN.md): ``V = 0.377 * N * r / i0`` and ``N = V * i0 / (0.377 r)``,
+V in km/h, N in rpm, r in m (docs/design.md): ``V = 0.377 * N * r / i0`` and ``N = V * i0 / (0.377 r)``,
 with the exact factor ``RPM_M_TO_KMH = 2*pi*60/1000`` for 0.377.
 """
 
@@ -37,7 +37,7 @@ def forward_accel_mps2(time_s: np.ndarray, speed_kmh: np.ndarray) -> np.ndarray:
     """dv/dt at each sample by the forward difference, m/s^2.
 
     ``a[k] = (V[k+1] - V[k]) / (3.6 * (t[k+1] - t[k]))`` with V in km/h; the last sample has no
-    successor and gets ``a = 0`` (DESIGN.md).
+    successor and gets ``a = 0`` (docs/design.md).
     """
     t = np.asarray(time_s, dtype=np.float64)
     v = np.asarray(speed_kmh, dtype=np.float64)

@@ -1,4 +1,4 @@
-"""Road-load force at the wheels, by component (DESIGN.md, the paper's equation for F).
+"""Road-load force at the wheels, by component (docs/design.md, the paper's equation for F).
 
     F = m g f cos(alpha) + m g sin(alpha) + C_D A V^2 / 21.15 + delta m dv/dt
 
