@@ -5,6 +5,8 @@ Every frame goes through python-can's ``virtual`` interface (in-process), to the
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import replace
 import time
 from pathlib import Path
@@ -157,12 +159,17 @@ def test_feedback_stopping_mid_run_real_time_stops_within_the_timeout(tmp_path: 
         k = _drive_until_fault(bench, 300)
         last_rx_s = min(s.last_rx_s for s in bench.supervisor.streams.values())  # the one timed out
         fault = bench.fault
-        lateness = bench.extras()["loop_lateness_s"]
+        extras = bench.extras()
+        lateness = extras["loop_lateness_s"]
     assert fault.code is StopCode.COMM_TIMEOUT and k > 0
     # detected on the first tick after the age passed the timeout (plus that tick's lateness)
     age_at_detection = fault.bench_s - last_rx_s  # both on the bench clock
     assert 0.1 < age_at_detection <= 0.1 + SETUP.control.dt_s + lateness["max"] + 0.002
-    assert lateness["n"] == k + 1 and 0.0 <= lateness["p50"] <= lateness["p99"] <= lateness["max"]
+    # every paced tick is timed: the k + 1 exchanges, and the ticks the first exchange waited for
+    # the battery simulator's output-on echo (one on an idle host, more on a loaded one)
+    wait_ticks = math.ceil(extras.get("bsim_ready_after_s", 0.0) / SETUP.control.dt_s) + 1
+    assert k + 1 <= lateness["n"] <= k + 1 + wait_ticks, (lateness, extras.get("bsim_ready_after_s"))
+    assert 0.0 <= lateness["p50"] <= lateness["p99"] <= lateness["max"]
 
 
 # --- logs --------------------------------------------------------------------------------------
