@@ -9,6 +9,14 @@ Both paths draw the same jitter for the same tick, so they give identical record
 The kernel is compiled on first use and cached on disk (``cache=True``). numba checks only the
 kernel's own file for changes, not the plant and control modules it inlines, so a hash of those
 sources is kept beside the cache and a changed source flushes it (``_guard_cache``).
+
+Speed: the kernel and the compiled plant tick are compiled without numba's reference counting
+(``JIT_OPTIONS``: ``_nrt=False``). The loop allocates nothing (every array comes from the caller,
+who holds it for the call), so reference counting is pure overhead, and it was most of the
+kernel's time: every array of the namedtuple arguments (``ControlConstants``, ``PlantConstants``,
+``PlantState``: 22 arrays) was incref'd and decref'd, with atomic instructions, at every call of
+a step function, several times per step. Without it the results are the same bits (only memory
+bookkeeping is left out); code that allocates inside the kernel fails to compile, loudly.
 """
 
 from __future__ import annotations
@@ -89,6 +97,9 @@ def _guard_cache(kernel: Callable) -> None:
         pass
 
 
+#: numba options of the kernel and the plant tick (see the module docstring: no NRT).
+JIT_OPTIONS: dict[str, Any] = {"cache": True, "error_model": "numpy", "_nrt": False}
+
 _KERNEL: Callable | None = None
 
 
@@ -96,7 +107,7 @@ def compiled_kernel() -> Callable:
     """The compiled block loop (compiled, or loaded from the cache, on first call)."""
     global _KERNEL
     if _KERNEL is None:
-        kernel = build_kernel(numba.njit(cache=True, error_model="numpy"))
+        kernel = build_kernel(numba.njit(**JIT_OPTIONS))
         _guard_cache(kernel)
         _KERNEL = kernel
     return _KERNEL
@@ -111,7 +122,7 @@ def compiled_plant_step() -> Callable:
     running it uncompiled; cached on disk under the same source guard as the kernel."""
     global _PLANT_TICK
     if _PLANT_TICK is None:
-        tick = numba.njit(cache=True, error_model="numpy")(_plant_tick)
+        tick = numba.njit(**JIT_OPTIONS)(_plant_tick)
         _guard_cache(tick)
         _PLANT_TICK = tick
     return _PLANT_TICK
