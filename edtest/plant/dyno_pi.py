@@ -90,6 +90,19 @@ def pi_speed_step(integral_nm: float, t_prev_nm: float, error_radps: float, ff_n
 
 
 @register_jitable
+def feedforward_at(ring: np.ndarray, i_write: int, i_read: int, flange_nm: float,
+                   ff_filtered_nm: float, d_filter: float) -> float:
+    """Push the newest flange reading into the delay ring at slot ``i_write``, filter slot ``i_read``.
+
+    The delay line of :func:`feedforward_step` with its two slots given (the realistic plant's
+    sub-step loop advances them by one per sub-step instead of dividing); returns the new filter
+    state, N*m.
+    """
+    ring[i_write] = flange_nm
+    return lowpass(ff_filtered_nm, ring[i_read], d_filter)
+
+
+@register_jitable
 def feedforward_step(ring: np.ndarray, pos: int, n_delay: int, flange_nm: float, ff_filtered_nm: float,
                      d_filter: float) -> float:
     """Push the newest flange reading into the delay ring and filter the delayed one.
@@ -115,6 +128,4 @@ def feedforward_step(ring: np.ndarray, pos: int, n_delay: int, flange_nm: float,
         The new filter state (the feedforward is its negative).
     """
     n = ring.shape[0]
-    ring[pos % n] = flange_nm
-    delayed = ring[(pos - n_delay) % n]
-    return lowpass(ff_filtered_nm, delayed, d_filter)
+    return feedforward_at(ring, pos % n, (pos - n_delay) % n, flange_nm, ff_filtered_nm, d_filter)

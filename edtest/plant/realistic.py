@@ -36,7 +36,7 @@ from edtest.constants import RPM_PER_RADPS
 from edtest.params import BenchPlantParams, DynoParams, EdsParams
 from edtest.plant.battery import battery_sim_step
 from edtest.plant.dyno import dyno_torque_at_dyno
-from edtest.plant.dyno_pi import decay, feedforward_step, lowpass, pi_speed_step
+from edtest.plant.dyno_pi import decay, feedforward_at, lowpass, pi_speed_step
 from edtest.plant.eds import (
     clip_torque,
     dc_power_w,
@@ -248,6 +248,20 @@ def realistic_tick(q: np.ndarray, map_n: np.ndarray, map_t: np.ndarray, map_eta:
     n_tq = int(q[Q_TQ_SAMPLE_N])
     n_sp = int(q[Q_SPEED_GATE_N])
     cpr = q[Q_CPR]
+    # the parameters of the sub-step loop, held in locals (the same values, read once a tick)
+    g_eds, d_eds = q[Q_G_EDS], q[Q_D_EDS]
+    friction, windage, iron = q[Q_FRICTION_NM], q[Q_WINDAGE], q[Q_IRON_W]
+    n_a, a_a, n_b, a_b = q[Q_RIPPLE_NA], q[Q_RIPPLE_A], q[Q_RIPPLE_NB], q[Q_RIPPLE_B]
+    d_sp, d_ff, d_conv, d_tq = q[Q_D_SP], q[Q_D_FF], q[Q_D_CONV], q[Q_D_TQ]
+    kp, ki, slew = q[Q_KP], q[Q_KI], q[Q_SLEW]
+    half_h = 0.5 * h
+    # the sub-step counter's residues, advanced by one per sub-step (no division in the loop):
+    # ring slots sub % len and (sub - n_ff) % len, sample phases sub % n_tq and sub % n_sp
+    n_ring = ring.shape[0]
+    i_write = sub % n_ring
+    i_read = (sub - n_ff) % n_ring
+    k_tq = sub % n_tq
+    k_sp = sub % n_sp
     sum_te = 0.0
     sum_drag = 0.0
     sum_pe = 0.0
@@ -255,38 +269,42 @@ def realistic_tick(q: np.ndarray, map_n: np.ndarray, map_t: np.ndarray, map_eta:
     dyno_limited = False
     tc = k_s * th + c_s * (w1 - w2)
     for _ in range(n_sub):
-        te_mean = target + (te - target) * q[Q_G_EDS]
-        te = target + (te - target) * q[Q_D_EDS]
-        drag = drag_torque_nm(w1, q[Q_FRICTION_NM], q[Q_WINDAGE], q[Q_IRON_W], w_max)
-        rip = ripple_mean(pp * phi, pp * w1 * h, q[Q_RIPPLE_NA], q[Q_RIPPLE_A], q[Q_RIPPLE_NB],
-                          q[Q_RIPPLE_B])
+        te_mean = target + (te - target) * g_eds
+        te = target + (te - target) * d_eds
+        drag = drag_torque_nm(w1, friction, windage, iron, w_max)
+        rip = ripple_mean(pp * phi, pp * w1 * h, n_a, a_a, n_b, a_b)
         t_out = te_mean * (1.0 + rip) - drag
-        wref = lowpass(wref, w_cmd, q[Q_D_SP])
-        ff = feedforward_step(ring, sub, n_ff, tc, ff, q[Q_D_FF])
-        tref, integ, lim = pi_speed_step(integ, tref, wref - w2, -ff, q[Q_KP], q[Q_KI],
-                                         t_dyno_max, q[Q_SLEW], h)
+        wref = lowpass(wref, w_cmd, d_sp)
+        ff = feedforward_at(ring, i_write, i_read, tc, ff, d_ff)
+        i_write = i_write + 1 if i_write + 1 < n_ring else 0
+        i_read = i_read + 1 if i_read + 1 < n_ring else 0
+        tref, integ, lim = pi_speed_step(integ, tref, wref - w2, -ff, kp, ki, t_dyno_max, slew,
+                                         h)
         if lim:
             dyno_limited = True
-        tdm = lowpass(tdm, tref, q[Q_D_CONV])
+        tdm = lowpass(tdm, tref, d_conv)
         w1n, w2, th = shaft_step(q, Q_ZOH, w1, w2, th, t_out, tdm)
-        phi += 0.5 * h * (w1 + w1n)
+        w_sum = w1 + w1n
+        phi += half_h * w_sum
         sum_te += te_mean
         sum_drag += drag
-        sum_pe += te_mean * 0.5 * (w1 + w1n)
-        sum_pdrag += drag * 0.5 * (w1 + w1n)
+        sum_pe += te_mean * 0.5 * w_sum
+        sum_pdrag += drag * 0.5 * w_sum
         w1 = w1n
         tc = k_s * th + c_s * (w1 - w2)
-        tq_f = lowpass(tq_f, tc, q[Q_D_TQ])
-        sub += 1
-        if sub % n_tq == 0:
+        tq_f = lowpass(tq_f, tc, d_tq)
+        k_tq = k_tq + 1 if k_tq + 1 < n_tq else 0
+        if k_tq == 0:  # (sub + 1) % n_tq == 0
             g, rng = normal(rng)
             z[Z_TQ_NM] = tq_f + q[Q_TQ_NOISE_NM] * g
-        if sub % n_sp == 0:
+        k_sp = k_sp + 1 if k_sp + 1 < n_sp else 0
+        if k_sp == 0:  # (sub + 1) % n_sp == 0
             counts = encoder_counts(phi, cpr)
             g, rng = normal(rng)
             z[Z_SPEED_RPM] = (encoder_speed_rpm(counts, z[Z_COUNTS], cpr, n_sp * h)
                               + q[Q_SPEED_NOISE_RPM] * g)
             z[Z_COUNTS] = counts
+    sub += n_sub
     if dyno_limited and (abs(tref) >= t_dyno_max * (1.0 - 1e-9)):
         status |= STATUS_DYNO_LIMITED
 
