@@ -272,7 +272,7 @@ def _thevenin_tables(b: BatteryParams) -> tuple[np.ndarray, ...]:
             np.asarray(th.r0_ohm, dtype=np.float64), r, tau)
 
 
-@register_jitable
+@register_jitable(inline="always")  # into control_step when compiled (ControlConstants: 10 arrays)
 def battery_command(cm: ControlConstants, cs: np.ndarray, soc: float, cmd: np.ndarray) -> float:
     """Write the battery simulator's state for this SOC into ``cmd``; returns OCV, V.
 

@@ -14,6 +14,10 @@ Jitter: each tick adds u * jitter_s to each path's delay, u uniform in [0, 1). T
 numpy's ``Generator`` seeded with (seed, path, block) for blocks of ``JITTER_BLOCK`` ticks, so the
 draw of a tick depends only on the seed and the tick number: the compiled kernel and the
 Python path, in chunks of any size, see the same delays.
+
+The ring functions are inlined into their callers when compiled (``inline="always"``: numba's
+IR, not LLVM's choice): called four times a tick, each call passed a 2-D array as seven
+arguments and cost more than the few loads and stores it does. Python runs them as they are.
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ def new_ring(length: int, fill: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.tile(np.asarray(fill, dtype=np.float64), (length, 1)))
 
 
-@register_jitable
+@register_jitable(inline="always")
 def ring_push(buf: np.ndarray, tick: int, vec: np.ndarray) -> None:
     """Store ``vec`` as the sample of ``tick``."""
     row = tick & (buf.shape[0] - 1)
@@ -52,7 +56,7 @@ def ring_push(buf: np.ndarray, tick: int, vec: np.ndarray) -> None:
         buf[row, c] = vec[c]
 
 
-@register_jitable
+@register_jitable(inline="always")
 def ring_read(buf: np.ndarray, tick: int, delay_ticks: float, out: np.ndarray) -> float:
     """Blend of the samples ``delay_ticks`` before ``tick`` into ``out``; returns the fraction f.
 
@@ -68,7 +72,7 @@ def ring_read(buf: np.ndarray, tick: int, delay_ticks: float, out: np.ndarray) -
     return f
 
 
-@register_jitable
+@register_jitable(inline="always")
 def ring_nearest(buf: np.ndarray, tick: int, delay_ticks: float, col: int) -> float:
     """The value of column ``col`` at the sample nearest ``delay_ticks`` before ``tick``."""
     m = int(math.floor(delay_ticks + 0.5))
