@@ -24,8 +24,10 @@ def ccbc_block(setup):
     return demand_block(d)[1500:1500 + N + 20].copy()
 
 
-def run(setup, path):
+def run(setup, path, prepare=None):
     bench, control = SimBench(setup), make_control(setup)
+    if prepare is not None:
+        prepare(bench)
     control.meas[:] = bench.exchange(control.prepared_command())
     out = np.zeros((N, N_CHANNELS))
     block = ccbc_block(setup)
@@ -124,3 +126,39 @@ def test_compiled_plant_step_is_plant_step():
         tick(b[0], b[1], cmd, 0.3, 0.7, 0.01, mb)
         assert np.array_equal(ma, mb), k
     assert np.array_equal(a[1].z, b[1].z)
+
+
+def _far_turned(bench):
+    """The rotor 6e6 rad on: the ripple's cos arguments (24 and 48 phi) past glibc's fast range."""
+    from edtest.plant.realistic import Q_CPR, Z_COUNTS, Z_PHI
+    from edtest.plant.sensors import encoder_counts
+
+    bench.state.z[Z_PHI] = 6.0e6
+    bench.state.z[Z_COUNTS] = encoder_counts(6.0e6, bench.model.q[Q_CPR])
+
+
+def test_realistic_plant_identical_with_a_far_turned_rotor():
+    """Late in a depletion run the rotor angle is large (slow libm cos): still bit for bit."""
+    setup = replace(TestSetup(), bench_plant=REALISTIC_PLANT)
+    runs = [run(setup, path, _far_turned) for path in ("compiled", "python", "plain")]
+    assert all(r == (N, 0) for r, _ in runs)
+    assert np.array_equal(runs[0][1], runs[1][1]) and np.array_equal(runs[0][1], runs[2][1])
+    assert not np.array_equal(runs[0][1], run(setup, "compiled")[1])  # the angle mattered
+
+
+def test_realistic_kernel_in_chunks_is_one_block():
+    """Blocks of any size continue exactly (the sub-step loop's ring slots and sample phases are
+    derived from the stored sub-step count at each tick)."""
+    setup = replace(TestSetup(), bench_plant=REALISTIC_PLANT)
+    (r1, whole) = run(setup, "compiled")
+    bench, control = SimBench(setup), make_control(setup)
+    control.meas[:] = bench.exchange(control.prepared_command())
+    block = ccbc_block(setup)
+    out = np.zeros((N, N_CHANNELS))
+    k = 0
+    for size in (1, 7, 13, 999, 2, 500):
+        size = min(size, N - k)
+        assert bench.run_block(block[k:], size, control, out[k:k + size]) == (size, 0)
+        k += size
+    assert python_block(bench, block[k:], N - k, control, out[k:]) == (N - k, 0)
+    assert r1 == (N, 0) and np.array_equal(out, whole)
