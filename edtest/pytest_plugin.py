@@ -48,6 +48,7 @@ from edtest.session import (
     PlanRun,
     ProgressLine,
     execute_plan,
+    load_checked_plan,
     option_errors,
     summary_lines,
     write_comparison_report,
@@ -57,6 +58,7 @@ from edtest.shipped import resolve_plan_path
 _PLANS = pytest.StashKey[dict]()  # resolved plan path -> Plan
 _RUNS = pytest.StashKey[dict]()  # (resolved plan path, system) -> PlanRun
 _COMPARISONS = pytest.StashKey[list]()  # comparison report folders written
+_WARNINGS = pytest.StashKey[list]()  # the plans' envelope warnings, one line each
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
@@ -83,6 +85,7 @@ def pytest_configure(config: pytest.Config) -> None:
     wanted = config.getoption("testplan") or []
     plans: dict[Path, Any] = {}
     errors: list[str] = []
+    warnings: list[str] = []
     base = Path(config.invocation_params.dir)
     for text in _plan_files(wanted, base):
         path = resolve_plan_path(text, base)  # a bare name: testplans/<name> (design card)
@@ -90,10 +93,9 @@ def pytest_configure(config: pytest.Config) -> None:
         if not path.is_file():
             errors.append(f"--testplan {text}: file not found ({path})")
             continue
-        try:
-            from edtest.plan import load_plan
-
-            plans[path.resolve()] = load_plan(shown)
+        try:  # the plan, and its demand against the envelopes (warnings: the report header)
+            plans[path.resolve()], found = load_checked_plan(shown)
+            warnings += found
         except PlanError as error:
             errors.append(str(error))
     spec = config.getoption("bench")
@@ -122,6 +124,7 @@ def pytest_configure(config: pytest.Config) -> None:
     if errors:
         raise pytest.UsageError("\n".join(errors))
     config.stash[_PLANS] = plans
+    config.stash[_WARNINGS] = warnings
     config.stash[_RUNS] = {}
     config.stash[_COMPARISONS] = []
     if plans:
@@ -145,6 +148,11 @@ def _plan_files(wanted: list[str], base: Path) -> list[str]:
 
 
 @pytest.hookimpl(optionalhook=True)
+def pytest_report_header(config: pytest.Config) -> list[str]:
+    """The plans' envelope warnings (edtest.plan.envelope), once, at the start of the session."""
+    return [f"edtest: {line}" for line in config.stash.get(_WARNINGS, [])]
+
+
 def pytest_xdist_make_scheduler(config: pytest.Config, log: Any) -> Any:
     """Under ``pytest -n`` (pytest-xdist), the checks of one plan (and drive system) go to one
     worker, so that its bench run executes once; other tests are shared out by module."""

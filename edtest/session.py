@@ -510,13 +510,33 @@ class SessionOutcome:
         return "\n".join(lines)
 
 
+def load_checked_plan(path: Path) -> tuple[Plan, list[str]]:
+    """Load a plan and compare its cycle's demand with the envelopes, before any bench opens.
+
+    Returns
+    -------
+    plan, warnings
+        The plan and its envelope warnings, one line each (:mod:`edtest.plan.envelope`).
+
+    Raises
+    ------
+    PlanError
+        The plan does not validate, or the demand is beyond what the bench can run.
+    """
+    from edtest.plan import load_plan
+    from edtest.plan.envelope import plan_findings, refuse_errors
+
+    plan = load_plan(path)
+    return plan, [f.format() for f in refuse_errors(plan_findings(plan))]
+
+
 def run_plan_file(path: Path, *, bench: BenchOptions = BenchOptions(),
                   report_dir: Path | None = Path("reports"), pdf: bool = True,
                   progress_stream: TextIO = sys.stderr, recording: Any = None) -> SessionOutcome:
     """``edtest run PLAN``: every drive system of the plan on the bench, checked and reported."""
-    from edtest.plan import load_plan
-
-    plan = load_plan(path)
+    plan, warnings = load_checked_plan(path)
+    for line in warnings:  # once, at the start
+        progress_stream.write(f"edtest: {line}\n")
     runs = []
     for system in (plan.system_names if plan.systems else [None]):
         tty = progress_stream.isatty()

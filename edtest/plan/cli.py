@@ -22,7 +22,9 @@ def validate_command(path: str | Path, *, out: TextIO | None = None, err: TextIO
     Returns
     -------
     int
-        0 when the plan is valid, 4 (bad input) otherwise.
+        0 when the plan is valid (its envelope warnings, if any, printed to ``err``), 4 (bad
+        input) otherwise, also when the cycle's demand exceeds what the bench can run
+        (:mod:`edtest.plan.envelope`).
     """
     out, err = out or sys.stdout, err or sys.stderr
     try:
@@ -39,6 +41,13 @@ def validate_command(path: str | Path, *, out: TextIO | None = None, err: TextIO
         print("\n".join([f"  {plan.title}", *describe(plan), f"  {len(plan.checks)} check(s):"]
                         + [f"    {c.name:28s} {c.type}" for c in plan.checks]), file=out)
         return 0
+    from edtest.plan.envelope import plan_findings
+
+    findings = plan_findings(plan)  # the demand against the envelopes: errors refuse the plan
+    for finding in findings:
+        print(finding.format(), file=err)
+    if any(f.severity == "error" for f in findings):
+        return 4
     setup = plan.to_setup()
     cycle = plan.cycle.name or plan.cycle.path
     stop = [f"SOC <= {plan.termination.soc_threshold_pct:g} %"]
