@@ -7,7 +7,8 @@
 
 Modules: ``yamlfile`` (YAML with the line of every key), ``sections`` and ``model`` (the strict
 pydantic schema), ``loader`` (vehicle file underneath, paths, checks, cross references),
-``messages`` (one line per error, did-you-mean), ``setup`` (to SI dataclasses), ``cli``
+``messages`` (one line per error, did-you-mean), ``setup`` (to SI dataclasses), ``envelope``
+(the cycle's demand against the EDS, dyno, map and battery, before any run), ``cli``
 (``edtest plan validate|schema``).
 """
 

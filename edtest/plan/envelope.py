@@ -257,6 +257,24 @@ def electrical_power_w(c: _Ctx, eta: np.ndarray) -> np.ndarray:
     return np.where(mech_w > 0.0, mech_w / eta, mech_w * eta)
 
 
+def _cells(grid: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cell index and fraction of each ``x`` on ``grid``, clamped to its ends (as
+    :func:`edtest.plant.eds.grid_cell`, vectorised)."""
+    i = np.clip(np.searchsorted(grid, x, side="right") - 1, 0, grid.size - 2)
+    return i, np.clip((x - grid[i]) / (grid[i + 1] - grid[i]), 0.0, 1.0)
+
+
+def map_eta(speed_rpm: np.ndarray, torque_nm: np.ndarray, map_speed_rpm: np.ndarray,
+            map_torque_nm: np.ndarray, map_eta_grid: np.ndarray) -> np.ndarray:
+    """eta(N, T) at each sample: the plant's bilinear map lookup, clamped to the map's edges
+    (:func:`edtest.plant.eds.map_efficiency` on arrays; rpm, N*m)."""
+    i, fi = _cells(map_speed_rpm, np.abs(speed_rpm))
+    j, fj = _cells(map_torque_nm, torque_nm)
+    g = map_eta_grid
+    return ((1.0 - fi) * ((1.0 - fj) * g[i, j] + fj * g[i, j + 1])
+            + fi * ((1.0 - fj) * g[i + 1, j] + fj * g[i + 1, j + 1]))
+
+
 def battery_findings(c: _Ctx, eta: np.ndarray, place: Place) -> list[Finding]:
     """Warning: the EDS's peak DC power above what the battery gives at its minimum voltage."""
     b = c.setup.battery
@@ -320,14 +338,13 @@ def setup_findings(setup: TestSetup, place: Place, eds_at: PathKey = ("eds",)) -
         The cycle, the map or a vehicle value cannot be used (the loader reports those first).
     """
     from edtest.cycles import load_cycle
-    from edtest.plant.eds import map_arrays, map_efficiency
+    from edtest.plant.eds import map_arrays
     from edtest.vehicle import compute_demand
 
     cycle = load_cycle(setup.cycle, speed_unit=setup.cycle_speed_unit)
     c = context(compute_demand(cycle, setup.vehicle, setup.conversion, setup.eds), setup)
     speed_rpm, torque_nm, eta_grid = map_arrays(setup.eds)
-    eta = np.array([map_efficiency(n, t, speed_rpm, torque_nm, eta_grid)
-                    for n, t in zip(c.demand.motor_speed_rpm, c.delivered_nm, strict=True)])
+    eta = map_eta(c.demand.motor_speed_rpm, c.delivered_nm, speed_rpm, torque_nm, eta_grid)
     found = (speed_findings(c, eds_at, place) + torque_findings(c, place)
              + eds_findings(c, eds_at, place) + map_findings(c, speed_rpm, torque_nm, eds_at, place)
              + battery_findings(c, eta, place) + regen_findings(c, place))

@@ -13,12 +13,16 @@ import io
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from edtest import session
+from edtest.cli import main
 from edtest.errors import PlanError
 from edtest.plan import load_plan
 from edtest.plan.cli import validate_command
-from edtest.plan.envelope import Finding, plan_findings
+from edtest.plan.envelope import Finding, map_eta, plan_findings
+from edtest.plant.eds import map_arrays, map_efficiency
 from edtest.session import load_checked_plan
 
 REPO = Path(__file__).resolve().parents[2]
@@ -238,3 +242,43 @@ def test_the_pytest_plugin_refuses_errors_and_shows_warnings_at_the_start(
                                 "--collect-only")
     assert result.ret == 0
     result.stdout.fnmatch_lines(["edtest: *eds.max_power_kw: warning: the cycle demands 205.0 kW*"])
+
+
+def test_the_map_lookup_is_the_plants() -> None:
+    speed, torque, eta = map_arrays(load_plan(PLANS / "cwtvc_truck.yaml").to_setup().eds)
+    rng = np.random.default_rng(1)
+    n = np.concatenate([rng.uniform(-500.0, 4000.0, 200), speed[:3], [speed[-1], 0.0]])
+    t = np.concatenate([rng.uniform(-3000.0, 3000.0, 200), torque[:3], [torque[-1], 0.0]])
+    expected = [map_efficiency(a, b, speed, torque, eta) for a, b in zip(n, t, strict=True)]
+    np.testing.assert_allclose(map_eta(n, t, speed, torque, eta), expected, rtol=1e-12)
+
+
+def test_edtest_run_refuses_an_envelope_error_before_the_bench(
+        plan_dir: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setattr(session, "execute_plan",
+                        lambda *args, **kwargs: pytest.fail("the bench was opened"))
+    path = truck(plan_dir, "    max_speed_rpm: 4500", "    max_speed_rpm: 3000")
+    assert main(["run", str(path), "--bench", "sim", "--report-dir", str(plan_dir / "r")]) == 4
+    err = capsys.readouterr().err
+    assert err.splitlines() == [f"edtest: {path}:{line_of(TRUCK, '    max_speed_rpm: 4500')} "
+                                "plant.dyno.max_speed_rpm: the cycle demands 3313.6 rpm at t = "
+                                "1688.0 s (87.8 km/h), the dyno gives 3000.0 rpm at the motor shaft "
+                                "(above it for 288.0 s of the cycle)"]
+
+
+def test_edtest_run_prints_the_warnings_once_at_the_start(
+        plan_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    runs: list[str | None] = []
+
+    def execute(plan: object, system: str | None, **kwargs: object) -> session.PlanRun:
+        runs.append(system)
+        return session.PlanRun(plan, system, session.BenchOptions())  # type: ignore[arg-type]
+
+    monkeypatch.setattr(session, "execute_plan", execute)
+    path = with_section(plan_dir, "eds: {max_power_kw: 150}")
+    stream = io.StringIO()
+    session.run_plan_file(path, report_dir=None, progress_stream=stream)
+    assert runs == [None]
+    warning = only(findings_of(path), "eds.max_power_kw").format()
+    assert stream.getvalue().splitlines()[0] == f"edtest: {warning}"
+    assert stream.getvalue().count("warning:") == 1
