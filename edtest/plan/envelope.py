@@ -314,6 +314,46 @@ def regen_findings(c: _Ctx, place: Place) -> list[Finding]:
                      "charge over the cycle")]
 
 
+def torque_step_findings(setup: TestSetup, eds_at: PathKey, place: Place) -> list[Finding]:
+    """Errors: a torque step the bench cannot run as written.
+
+    The step's speed must be inside the EDS, dyno and limit-monitor speeds, and both its torques
+    inside the EDS envelope at that speed (the constant-torque / constant-power curve; a torque
+    the EDS cannot give is no step response, it is the envelope's clip) and inside the limit
+    monitor's torque.
+    """
+    from edtest.constants import RPM_PER_RADPS
+    from edtest.plant.eds import torque_envelope
+
+    step, eds = setup.torque_step, setup.eds
+    if step is None:
+        return []
+    out = []
+    speed_max = min(eds.max_speed_rpm, setup.dyno.max_speed_rpm, setup.limits.max_speed_rpm)
+    if abs(step.speed_rpm) >= speed_max:
+        out.append(_finding("error", ("torque_step", "speed_rpm"), place,
+                            f"the torque step runs at {step.speed_rpm:.1f} rpm, the bench allows "
+                            f"below {speed_max:.1f} rpm (EDS {eds.max_speed_rpm:.1f}, dyno "
+                            f"{setup.dyno.max_speed_rpm:.1f}, limit monitor "
+                            f"{setup.limits.max_speed_rpm:.1f} rpm)"))
+        return out
+    t_max, t_min = torque_envelope(step.speed_rpm / RPM_PER_RADPS, eds.max_torque_nm,
+                                   eds.max_power_w, eds.max_speed_rpm / RPM_PER_RADPS,
+                                   eds.max_regen_torque_nm, eds.max_regen_power_w)
+    for key in ("from_torque_nm", "to_torque_nm"):
+        torque = float(getattr(step, key))
+        if not t_min <= torque <= t_max:
+            out.append(_finding("error", ("torque_step", key), place,
+                                f"{torque:.1f} N*m at {step.speed_rpm:.1f} rpm is outside the EDS "
+                                f"envelope there ({t_min:.1f} ... {t_max:.1f} N*m, "
+                                f"{dotted(eds_at)}): the EDS would clip the step"))
+        elif abs(torque) > setup.limits.max_torque_nm:
+            out.append(_finding("error", ("torque_step", key), place,
+                                f"{torque:.1f} N*m: the limit monitor stops the run above "
+                                f"{setup.limits.max_torque_nm:.1f} N*m"))
+    return out
+
+
 def _finding(severity: Severity, path: PathKey, place: Place, message: str) -> Finding:
     file, line = place(path)
     return Finding(severity, dotted(path), message, file, line)
@@ -347,7 +387,8 @@ def setup_findings(setup: TestSetup, place: Place, eds_at: PathKey = ("eds",)) -
     eta = map_eta(c.demand.motor_speed_rpm, c.delivered_nm, speed_rpm, torque_nm, eta_grid)
     found = (speed_findings(c, eds_at, place) + torque_findings(c, place)
              + eds_findings(c, eds_at, place) + map_findings(c, speed_rpm, torque_nm, eds_at, place)
-             + battery_findings(c, eta, place) + regen_findings(c, place))
+             + battery_findings(c, eta, place) + regen_findings(c, place)
+             + torque_step_findings(setup, eds_at, place))
     return sorted(found, key=lambda f: f.severity != "error")
 
 

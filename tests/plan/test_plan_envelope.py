@@ -282,3 +282,36 @@ def test_edtest_run_prints_the_warnings_once_at_the_start(
     warning = only(findings_of(path), "eds.max_power_kw").format()
     assert stream.getvalue().splitlines()[0] == f"edtest: {warning}"
     assert stream.getvalue().count("warning:") == 1
+
+
+# --- the torque step (issue 9: inside the EDS envelope, as the bench can run it) -----------------
+QUICK = (PLANS / "ccbc_bus_quick.yaml").read_text(encoding="utf-8")
+
+
+def quick(plan_dir: Path, old: str, new: str) -> Path:
+    assert old in QUICK
+    path = plan_dir / "quick.yaml"
+    path.write_text(QUICK.replace(old, new, 1), encoding="utf-8")
+    return path
+
+
+def test_a_torque_step_beyond_the_eds_envelope_is_an_error(plan_dir: Path) -> None:
+    # 2450 N*m is below the EDS's 2500 N*m peak, but at 1000 rpm its 250 kW allow 2387.3 N*m
+    path = quick(plan_dir, "  to_torque_nm: 1000 ", "  to_torque_nm: 2450 ")
+    f = only(findings_of(path), "torque_step.to_torque_nm")
+    assert f.severity == "error" and f.line == line_of(QUICK, "  to_torque_nm: 1000 ")
+    assert f.message == ("2450.0 N*m at 1000.0 rpm is outside the EDS envelope there (-1909.9 ... "
+                         "2387.3 N*m, eds): the EDS would clip the step")
+    assert validate_command(path) == 4
+
+
+def test_a_torque_step_too_fast_for_the_bench_is_an_error(plan_dir: Path) -> None:
+    path = quick(plan_dir, "  speed_rpm: 1000 ", "  speed_rpm: 3550 ")
+    f = only(findings_of(path), "torque_step.speed_rpm")
+    assert f.severity == "error"
+    assert f.message.startswith("the torque step runs at 3550.0 rpm, the bench allows below 3500.0 rpm")
+
+
+def test_a_regenerative_torque_step_inside_the_envelope_is_accepted(plan_dir: Path) -> None:
+    path = quick(plan_dir, "  to_torque_nm: 1000 ", "  to_torque_nm: -1500 ")
+    assert not [f for f in findings_of(path) if f.field.startswith("torque_step")]
