@@ -169,11 +169,9 @@ checks:
     min_time_s: 5.0            # a region needs 5 s of data for its figure to count
   - name: torque_response
     type: torque_response
-    description: "t90 of a 0 -> 1000 N*m step at 1000 rpm, as the bench sees it"
-    # Table 3's slowest system (80 ms) + what this bench adds to a step as it sees it: command
-    # (20 ms) and measurement (10 ms) delays, jitter (up to 2 + 2 ms), one 10 ms control step
-    # = 124 ms, rounded up
-    max_t90_ms: 125
+    description: "the EDS's t90 of a 0 -> 1000 N*m step at 1000 rpm (Table 3: 50-80 ms)"
+    of: eds                    # the EDS's own t90: the bench's dead time (CAN, sampling) taken out
+    max_t90_ms: 80             # Table 3's slowest system
   - name: torque_fluctuation
     type: torque_fluctuation
     description: "torque ripple where the torque command is steady"

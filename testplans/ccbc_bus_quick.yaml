@@ -118,10 +118,8 @@ checks:
     max_kwh_per_100km: 130
   - name: torque_response
     type: torque_response
-    # Table 3's slowest system (80 ms) + what this bench adds to a step as it sees it: command
-    # (20 ms) and measurement (10 ms) delays, jitter (up to 2 + 2 ms), one 10 ms control step
-    # = 124 ms, rounded up
-    max_t90_ms: 125
+    of: eds                    # the EDS's own t90: the bench's dead time (CAN, sampling) taken out
+    max_t90_ms: 80             # Table 3's slowest system
   - name: torque_fluctuation
     type: torque_fluctuation
     max_rms_nm: 50             # 2 % of the 2500 N*m peak torque (our limit)

@@ -64,6 +64,9 @@ identified_torque_latency_s         s           torque-path latency identified b
 torque_t10_ms                       ms          torque step: command step to 10 % (1)
 torque_t90_ms                       ms          torque step: command step to 90 % (1)
 torque_rise_ms                      ms          torque step: t90 - t10 (1)
+eds_torque_t90_ms                   ms          the EDS's own t90, the bench's dead time taken out
+                                                ((t90 - t10) ln 10 / ln 9) (1)
+torque_dead_time_ms                 ms          the dead time before the EDS responds (1)
 torque_overshoot_pct                %           torque step: overshoot, % of the step (1)
 ==================================  ==========  ==================================================
 
@@ -297,6 +300,10 @@ def _dynamics(m: dict[str, Metric], record: RunRecord, cols: Columns) -> None:
     _put(m, "torque_t10_ms", step.t10_ms, "ms", f"{label}: command step to 10 %", step.reason)
     _put(m, "torque_t90_ms", step.t90_ms, "ms", f"{label}: command step to 90 %", step.reason)
     _put(m, "torque_rise_ms", step.rise_ms, "ms", f"{label}: rise time t90 - t10", step.reason)
+    _put(m, "eds_torque_t90_ms", step.eds_t90_ms, "ms", f"{label}: the EDS's own t90, the "
+         "bench's dead time taken out ((t90 - t10) ln 10 / ln 9)", step.reason)
+    _put(m, "torque_dead_time_ms", step.dead_time_ms, "ms", f"{label}: dead time before the EDS "
+         "responds (t90 - EDS t90)", step.reason)
     _put(m, "torque_overshoot_pct", step.overshoot_pct, "%", f"{label}: overshoot", step.reason)
 
 

@@ -8,6 +8,13 @@ reaches ``from + 0.1 * (to - from)`` and ``from + 0.9 * (to - from)``, linearly 
 between samples; rise time = t90 - t10. The figures include every delay of the loop (command
 transport, the controller's response, the measurement path), as a bench sees them.
 
+**The EDS's own t90.** A limit such as the paper's Table 3 (50-80 ms) is for the EDS, not for the
+bench's CAN and measurement delays in front of it. Taking the response as a first-order lag tau
+behind a dead time D (what the bench adds): t10 = D + tau ln(10/9) and t90 = D + tau ln 10, so
+tau = (t90 - t10) / ln 9, the EDS's own t90 is tau ln 10 = (t90 - t10) ln 10 / ln 9 and the dead
+time D = t90 - tau ln 10. A filter in the measurement path (the flange amplifier) is not dead
+time: it is counted with the EDS, so the estimate errs on the slow side.
+
 **Torque fluctuation.** The ripple of the measured torque around its own centred moving mean over
 ``window_s`` (default 0.5 s; ``2 * round(window_s / (2 dt)) + 1`` samples, whole windows inside
 the record only), taken only where the torque command is steady: the command is constant (within
@@ -63,6 +70,16 @@ class StepResponse:
     def rise_ms(self) -> float:
         """Rise time t90 - t10, ms."""
         return self.t90_ms - self.t10_ms
+
+    @property
+    def eds_t90_ms(self) -> float:
+        """The EDS's own t90, the bench's dead time taken out: (t90 - t10) ln 10 / ln 9, ms."""
+        return self.rise_ms * math.log(10.0) / math.log(9.0)
+
+    @property
+    def dead_time_ms(self) -> float:
+        """The dead time in front of the EDS's response (transport, sampling): t90 - EDS t90, ms."""
+        return self.t90_ms - self.eds_t90_ms
 
 
 def _crossing_s(time_s: np.ndarray, frac: np.ndarray, start: int, level: float) -> float:

@@ -146,6 +146,18 @@ def test_torque_response_t90() -> None:
     assert run_check(params("torque_response", max_t90_ms=100.0), ctx).passed
 
 
+def test_torque_response_of_the_eds_takes_the_bench_dead_time_out() -> None:
+    # the linear ramp starts at once: t10 10 ms, t90 90 ms; a first-order reading of it gives
+    # the EDS t90 (90 - 10) ln 10 / ln 9 = 83.84 ms and a dead time of 6.16 ms
+    ctx = context(steady(extras=step_extras()))
+    res = run_check(params("torque_response", max_t90_ms=80.0, of="eds"), ctx)
+    assert not res.passed and res.measured == pytest.approx(80.0 * math.log(10) / math.log(9))
+    assert res.message.startswith("torque_response: EDS torque t90 (the bench's dead time taken "
+                                  "out) 83.84 ms (limit <= 80 ms): FAIL")
+    assert "bench t90 90 ms = dead time 6.164 ms + EDS t90 83.84 ms" in res.message
+    assert run_check(params("torque_response", max_t90_ms=85.0, of="eds"), ctx).passed
+
+
 def test_torque_response_without_a_step_fails_saying_so() -> None:
     res = run_check(params("torque_response", max_t90_ms=100.0), context(steady()))
     assert not res.passed and "no torque step" in res.message

@@ -46,6 +46,16 @@ def test_a_loop_delay_adds_to_t90_and_a_step_back_is_ignored():
     assert delayed.t90_ms == pytest.approx(plain.t90_ms + 20.0, abs=1e-6)
 
 
+def test_the_eds_t90_takes_the_dead_time_out():
+    # a first-order EDS (t90 = tau ln 10 = 59.9 ms) behind 30 ms of bench dead time
+    r = step_response(*_first_order_step(delay_s=0.03))
+    assert r.t90_ms == pytest.approx(TAU * math.log(10.0) * 1000.0 + 30.0, abs=DT * 1000.0)
+    assert r.eds_t90_ms == pytest.approx(TAU * math.log(10.0) * 1000.0, abs=DT * 1000.0)
+    assert r.dead_time_ms == pytest.approx(30.0, abs=DT * 1000.0)
+    # the dead time moves t90 and leaves the EDS's own t90 alone
+    assert step_response(*_first_order_step()).eds_t90_ms == pytest.approx(r.eds_t90_ms, abs=1e-6)
+
+
 def test_downward_step_and_overshoot():
     t = np.arange(100) * DT
     cmd = np.where(t >= 0.2 - 1e-9, -500.0, 500.0)

@@ -234,12 +234,15 @@ def test_a_comparison_plan_names_the_system_field(plan_dir: Path) -> None:
 def test_the_pytest_plugin_refuses_errors_and_shows_warnings_at_the_start(
         plan_dir: Path, pytester: pytest.Pytester) -> None:
     bad = truck(plan_dir, "    max_speed_rpm: 4500", "    max_speed_rpm: 3000")
-    result = pytester.runpytest("-p", "no:cacheprovider", "--testplan", str(bad), "--no-report")
+    # in a subprocess: an in-process pytester run drops the compiled modules it imported, and
+    # the next test that imports them fails (numba's duplicate registration)
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--testplan", str(bad),
+                                           "--no-report")
     assert result.ret == 4
     result.stderr.fnmatch_lines(["*plant.dyno.max_speed_rpm: the cycle demands 3313.6 rpm*"])
     warned = with_section(plan_dir, "eds: {max_power_kw: 150}")
-    result = pytester.runpytest("-p", "no:cacheprovider", "--testplan", str(warned), "--no-report",
-                                "--collect-only")
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--testplan", str(warned),
+                                           "--no-report", "--collect-only")
     assert result.ret == 0
     result.stdout.fnmatch_lines(["edtest: *eds.max_power_kw: warning: the cycle demands 205.0 kW*"])
 

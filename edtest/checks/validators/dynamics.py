@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
@@ -15,6 +15,9 @@ class TorqueResponseParams(CheckParams):
     type: Literal["torque_response"]
     max_t90_ms: Annotated[float, Field(gt=0)] = Field(
         description="longest time from the command step to 90 % of the change, ms")
+    of: Literal["bench", "eds"] = Field(
+        "bench", description="'bench': t90 as the bench measures it, every delay included; "
+        "'eds': the EDS's own t90, the bench's dead time taken out (Table 3's limits are the EDS's)")
 
 
 @register("torque_response", TorqueResponseParams, needs_completed_run=False,
@@ -23,18 +26,24 @@ def torque_response(p: TorqueResponseParams, ctx: CheckContext) -> CheckResult:
     """t90 of the plan's torque step (run before the cycles) <= max_t90_ms.
 
     t90 counts from the command step to the measured torque reaching 90 % of the change, so it
-    includes every delay of the loop, as the bench sees it.
+    includes every delay of the loop, as the bench sees it; ``of: eds`` judges the EDS's own t90
+    instead (:mod:`edtest.metrics.dynamics`: the dead time in front of it taken out).
     """
-    if "torque_t90_ms" not in ctx.metrics:
-        return result(p, False, math.nan, f"<= {fmt(p.max_t90_ms)}", "ms", "torque step t90", {},
+    key, what = (("eds_torque_t90_ms", "EDS torque t90 (the bench's dead time taken out)")
+                 if p.of == "eds" else ("torque_t90_ms", "torque step t90"))
+    if key not in ctx.metrics:
+        return result(p, False, math.nan, f"<= {fmt(p.max_t90_ms)}", "ms", what, {},
                       "the run recorded no torque step (record.extras['torque_step'])")
-    value = ctx.metric("torque_t90_ms")
-    details = {k: ctx.metric(k) for k in ("torque_t10_ms", "torque_t90_ms", "torque_rise_ms",
-                                          "torque_overshoot_pct")}
-    note = ctx.why_missing("torque_t90_ms") if math.isnan(value) else \
-        f"t10 {fmt(details['torque_t10_ms'])} ms, overshoot {fmt(details['torque_overshoot_pct'])} %"
-    return result(p, value <= p.max_t90_ms, value, f"<= {fmt(p.max_t90_ms)}", "ms",
-                  "torque step t90", details, note)
+    value = ctx.metric(key)
+    details: dict[str, Any] = {k: ctx.metric(k) for k in ("torque_t10_ms", "torque_t90_ms", "torque_rise_ms",
+                                          "eds_torque_t90_ms", "torque_dead_time_ms",
+                                          "torque_overshoot_pct") if k in ctx.metrics}
+    note = ctx.why_missing(key) if math.isnan(value) else (
+        f"bench t90 {fmt(details['torque_t90_ms'])} ms = dead time "
+        f"{fmt(details['torque_dead_time_ms'])} ms + EDS t90 {fmt(details['eds_torque_t90_ms'])} ms; "
+        f"t10 {fmt(details['torque_t10_ms'])} ms, overshoot {fmt(details['torque_overshoot_pct'])} %")
+    return result(p, value <= p.max_t90_ms, value, f"<= {fmt(p.max_t90_ms)}", "ms", what,
+                  details, note)
 
 
 class TorqueFluctuationParams(CheckParams):
