@@ -43,7 +43,7 @@ import numpy as np
 
 from edtest import interrupts
 from edtest.bench.base import Bench, BenchIdentity
-from edtest.bench.pacing import Pacer
+from edtest.bench.pacing import Pacer, freeze_heap, unfreeze_heap
 from edtest.bench.profile import BenchProfile
 from edtest.bench.safestop import SafeStopSequence, StopRules
 from edtest.bench.supervisor import Fault, Supervisor
@@ -152,6 +152,7 @@ class CanBench(Bench):
         self.sequence: SafeStopSequence | None = None  # the safe stop, once begun
         self._send_errors: list[str] = []  # CAN writes that failed during the safe stop
         self._stopped: str | None = None
+        self._heap_frozen = False
         self._closers: list[Callable[[], None]] = []
         self.emulator: Any = None  # the in-process bench emulator of a virtual bench (tests)
         self._frames: collections.deque[tuple[float, str, can.Message]] = collections.deque(maxlen=LAST_FRAMES)
@@ -254,6 +255,9 @@ class CanBench(Bench):
             if self._stopped is None:
                 self.safe_stop("bench closed")
         finally:
+            if self._heap_frozen:
+                unfreeze_heap()
+                self._heap_frozen = False
             self._keeper_stop.set()
             if self._keeper is not None:
                 self._keeper.join(timeout=1.0)
@@ -338,6 +342,9 @@ class CanBench(Bench):
             if msg is not None:
                 self._on_rx(msg)
                 missing.discard((msg.arbitration_id, bool(msg.is_extended_id)))
+        if self.realtime:  # no 200 ms collector pass between two control steps (pacing.py)
+            freeze_heap()
+            self._heap_frozen = True
         self.pacer.start()
         self._clock0 = self.pacer.t0
         self.supervisor.restart(0.0)

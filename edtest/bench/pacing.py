@@ -9,11 +9,59 @@ missed ticks back to back, which would send a burst of frames.
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from array import array
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
+
+#: Nesting depth of :func:`freeze_heap` (the heap is unfrozen when the outermost ends).
+_frozen = 0
+
+
+def freeze_heap() -> None:
+    """Keep the garbage collector's full passes short while a real-time loop runs.
+
+    Python's collector now and then traverses every tracked object; in a process that holds a
+    large heap (pytest with its plug-ins, a report library) that pass stops the interpreter for
+    about 200 ms on this machine, twenty control steps. Collect once now, before the first tick,
+    and move every object alive to the permanent generation (``gc.freeze``): later passes
+    traverse only what the loop itself allocates. :func:`unfreeze_heap` undoes it.
+    """
+    global _frozen
+    if _frozen == 0:
+        gc.collect()
+        gc.freeze()
+    _frozen += 1
+
+
+def unfreeze_heap() -> None:
+    """End a :func:`freeze_heap` (the outermost one returns the objects to the collector)."""
+    global _frozen
+    if _frozen == 0:
+        return
+    _frozen -= 1
+    if _frozen == 0:
+        gc.unfreeze()
+
+
+@contextmanager
+def frozen_heap(*, collect: bool = True) -> Iterator[None]:
+    """:func:`freeze_heap` for the block; with ``collect=False`` no collector pass at all inside
+    it (for a bounded timed sequence that keeps what it records: the pass would traverse it)."""
+    freeze_heap()
+    enabled = gc.isenabled()
+    if not collect:
+        gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+        unfreeze_heap()
 
 
 class Pacer:

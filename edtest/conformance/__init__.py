@@ -29,6 +29,7 @@ from typing import Any
 
 import can
 
+from edtest.bench.pacing import frozen_heap
 from edtest.bench.profile import BenchProfile, load_profile
 from edtest.conformance.clauses import SPEC, ClauseResult, Spec, judge, sequence_for
 from edtest.conformance.tester import drive
@@ -120,7 +121,8 @@ def run_conformance(bus: can.BusABC, profile: BenchProfile | None = None, *, ben
     ramp = profile.safe_stop.dyno_ramp_rate_rpm_per_s
     phases = sequence_for(profile, ocv, r, current, speed_rpm=speed_rpm, torque_nm=torque_nm, spec=spec)
     t0 = time.perf_counter()
-    trace = drive(bus, profile, phases, dt_s=min(c.cycle_time_s for c in profile.commands))
+    with frozen_heap(collect=False):  # no collector pass inside the timed 15 s sequence
+        trace = drive(bus, profile, phases, dt_s=min(c.cycle_time_s for c in profile.commands))
     cmd = {"ocv_v": ocv, "resistance_ohm": r, "speed_rpm": speed_rpm, "torque_nm": torque_nm, "ramp_rate": ramp}
     results = judge(trace, profile, cmd, spec)
     return ConformanceReport(bench or "bus", profile.name, results,

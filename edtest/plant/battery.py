@@ -130,6 +130,29 @@ def battery_sim_step(
 
 
 @register_jitable
+def source_step(
+    ocv: float, r_ohm: float, max_discharge_a: float, max_charge_a: float, power_w: float
+) -> tuple[float, float, int, float, float]:
+    """:func:`battery_sim_step`, and what the inverter does when the source clips: it derates to
+    the DC power the source delivered.
+
+    Returns
+    -------
+    (current_a, voltage_v, status, scale, dc_power_w)
+        As :func:`battery_sim_step`; ``scale`` (0..1) is the share of the demanded DC power the
+        source delivered (1 when nothing was clipped: multiply the shaft torque and power by it),
+        ``dc_power_w`` the DC power that flowed, W.
+    """
+    current, voltage, status = battery_sim_step(ocv, r_ohm, max_discharge_a, max_charge_a, power_w)
+    scale = 1.0
+    if status != 0:
+        scale = voltage * current / power_w if power_w != 0.0 else 1.0
+        scale = min(max(scale, 0.0), 1.0)
+        power_w = voltage * current
+    return current, voltage, status, scale, power_w
+
+
+@register_jitable
 def soc_step(soc: float, voltage_v: float, current_a: float, dt_s: float,
              capacity_j: float) -> float:
     """SOC by energy over one step: SOC - U I dt / E_a (a charge, I < 0, raises it).

@@ -37,7 +37,7 @@ from numba.extending import register_jitable
 
 from edtest.constants import RPM_PER_RADPS
 from edtest.params import BenchDelays, BenchPlantParams, DynoParams, EdsParams
-from edtest.plant.battery import battery_sim_step
+from edtest.plant.battery import source_step
 from edtest.plant.delays import new_ring, ring_length, ring_nearest, ring_push, ring_read
 from edtest.plant.dyno import dyno_step
 from edtest.plant.eds import (
@@ -283,16 +283,13 @@ def _ideal_tick(m: PlantConstants, x: np.ndarray, c: np.ndarray, enabled: bool,
     p_mech = t1 * w1
     eta = map_efficiency(w1 * RPM_PER_RADPS, t1, m.map_speed_rpm, m.map_torque_nm, m.map_eta)
     p_dc = dc_power_w(p_mech, eta)
-    current, voltage, bat_status = battery_sim_step(
+    current, voltage, bat_status, scale, p_dc = source_step(
         c[CMD_BAT_VOLTAGE_V], c[CMD_BAT_RESISTANCE_OHM], c[CMD_BAT_MAX_DISCHARGE_A],
         c[CMD_BAT_MAX_CHARGE_A], p_dc)
     if bat_status != 0:
         status |= bat_status
-        scale = voltage * current / p_dc if p_dc != 0.0 else 1.0
-        scale = min(max(scale, 0.0), 1.0)
         t1 *= scale  # the inverter derates to the DC power the source delivered
         p_mech *= scale
-        p_dc = voltage * current
 
     # thermal
     q_w, q_i = heat_split_w(t1, p_dc - p_mech, p[P.EDS_TORQUE_CONSTANT_NM_PER_A],

@@ -41,7 +41,7 @@ from numba.extending import register_jitable
 
 from edtest.constants import RPM_PER_RADPS
 from edtest.params import BenchPlantParams, DynoParams, EdsParams
-from edtest.plant.battery import battery_sim_step
+from edtest.plant.battery import source_step
 from edtest.plant.dyno import dyno_torque_at_dyno
 from edtest.plant.dyno_pi import decay, feedforward_at, lowpass, pi_speed_step
 from edtest.plant.eds import (
@@ -333,16 +333,13 @@ def realistic_tick(q: np.ndarray, map_n: np.ndarray, map_t: np.ndarray, map_eta:
     p_dc = floored_dc_w(map_dc, p_shaft, p_drag, noload)
     if p_dc == map_dc:
         p_dc += 3.0 * i_ph * i_ph * (r_now - r_ref)
-    current, voltage, bat_status = battery_sim_step(
+    current, voltage, bat_status, scale, p_dc = source_step(
         c[CMD_BAT_VOLTAGE_V], c[CMD_BAT_RESISTANCE_OHM], c[CMD_BAT_MAX_DISCHARGE_A],
         c[CMD_BAT_MAX_CHARGE_A], p_dc)
     if bat_status != 0:
         status |= bat_status
-        scale = voltage * current / p_dc if p_dc != 0.0 else 1.0
-        scale = min(max(scale, 0.0), 1.0)
         te *= scale  # the inverter derates to the DC power the source delivered
         p_shaft *= scale
-        p_dc = voltage * current
 
     q_w, q_i = heat_split_w(k_t * i_ph, p_dc - p_shaft, k_t, r_now, q[Q_INV_SHARE])
     wind = node_step(winding_c, q_w, q[Q_WIND_R], q[Q_WIND_C], q[Q_COOLANT_C], dt_s)

@@ -5,7 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from test_plan_loader import error_of, line_of, plan_dir, write  # noqa: F401 (plan_dir: fixture)
+from plan_text import line_of
+from test_plan_loader import error_of, write
 
 from edtest.plan import load_plan
 from edtest.plan.cli import validate_command

@@ -10,11 +10,11 @@ t = 50 s, 205.0 kW at t = 1442 s; the EDS 2500 N*m / 250 kW / 3500 rpm; the dyno
 from __future__ import annotations
 
 import io
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
+from plan_text import line_of
 
 from edtest import session
 from edtest.cli import main
@@ -30,17 +30,6 @@ PLANS = REPO / "testplans"
 TRUCK = (PLANS / "cwtvc_truck.yaml").read_text(encoding="utf-8")
 TRUCK_VEHICLE = "vehicle: vehicles/rigid_truck_18t.yaml"
 SHIPPED = sorted(p.name for p in PLANS.glob("*.yaml"))
-
-
-def line_of(text: str, needle: str) -> int:
-    """1-based line of the first line containing ``needle``."""
-    return next(i for i, line in enumerate(text.splitlines(), 1) if needle in line)
-
-
-@pytest.fixture
-def plan_dir(tmp_path: Path) -> Path:
-    shutil.copytree(PLANS / "vehicles", tmp_path / "vehicles")
-    return tmp_path
 
 
 def truck(plan_dir: Path, old: str, new: str) -> Path:

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import math
-import shutil
 from pathlib import Path
 
 import pytest
+from plan_text import line_of
 
 from edtest.errors import PlanError
 from edtest.plan import load_plan, load_vehicle_file
@@ -16,17 +16,6 @@ REPO = Path(__file__).resolve().parents[2]
 PLANS = REPO / "testplans"
 QUICK = (PLANS / "ccbc_bus_quick.yaml").read_text(encoding="utf-8")
 FULL = (PLANS / "ccbc_bus.yaml").read_text(encoding="utf-8")
-
-
-def line_of(text: str, needle: str) -> int:
-    """1-based line of the first line containing ``needle``."""
-    return next(i for i, line in enumerate(text.splitlines(), 1) if needle in line)
-
-
-@pytest.fixture
-def plan_dir(tmp_path: Path) -> Path:
-    shutil.copytree(PLANS / "vehicles", tmp_path / "vehicles")
-    return tmp_path
 
 
 def write(plan_dir: Path, text: str, name: str = "plan.yaml") -> Path:

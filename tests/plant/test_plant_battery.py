@@ -9,6 +9,7 @@ from edtest.vectors import STATUS_CURRENT_LIMITED, STATUS_POWER_LIMITED
 from edtest.params import BatteryParams
 from edtest.plant.battery import (
     battery_sim_step,
+    source_step,
     charge_limit_a,
     current_for_power,
     interp_table,
@@ -65,6 +66,15 @@ def test_charge_limit_clips_and_reports():
     assert current == -400.0
     assert voltage == pytest.approx(644.0)
     assert status == STATUS_CURRENT_LIMITED
+
+
+def test_the_inverter_derates_to_what_a_clipping_source_delivers():
+    # 500 kW asked, 600 A x 584 V = 350.4 kW delivered: torque and shaft power scale by 0.7008
+    current, voltage, status, scale, dc_w = source_step(620.0, 0.06, 600.0, 400.0, 500_000.0)
+    assert (current, status) == (600.0, STATUS_CURRENT_LIMITED)
+    assert dc_w == pytest.approx(600.0 * 584.0) and scale == pytest.approx(350_400.0 / 500_000.0)
+    # nothing clipped: everything as asked
+    assert source_step(620.0, 0.06, 600.0, 400.0, 100_000.0)[2:] == (0, 1.0, 100_000.0)
 
 
 def test_ocv_table_points_midpoints_and_clamping():
