@@ -27,13 +27,13 @@ def freeze_heap() -> None:
 
     Python's collector now and then traverses every tracked object; in a process that holds a
     large heap (pytest with its plug-ins, a report library) that pass stops the interpreter for
-    about 200 ms on this machine, twenty control steps. Collect once now, before the first tick,
-    and move every object alive to the permanent generation (``gc.freeze``): later passes
-    traverse only what the loop itself allocates. :func:`unfreeze_heap` undoes it.
+    about 200 ms on this machine, twenty control steps. Move every tracked object to the
+    permanent generation (``gc.freeze``, which traverses nothing: no pause of its own, while other
+    threads, a bench emulator's devices, keep running): later passes traverse only what the loop
+    itself allocates. :func:`unfreeze_heap` undoes it.
     """
     global _frozen
     if _frozen == 0:
-        gc.collect()
         gc.freeze()
     _frozen += 1
 
