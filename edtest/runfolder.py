@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 import shutil
 import time
-from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -155,10 +154,10 @@ def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
     extras: dict[str, Any] = {}
     ident = jr.last(entries, "latency_identification")
     if ident is not None:  # the run's controller used the identified latencies
+        from edtest.run.identify import with_identified
+
         extras["latency_identification"] = jr.unplain(ident["extras"])
-        setup = replace(setup, control=replace(
-            setup.control, speed_latency_s=float(ident["extras"]["speed"]["latency_s"]),
-            torque_latency_s=float(ident["extras"]["torque"]["latency_s"])))
+        setup = with_identified(setup, extras["latency_identification"])
     ts = jr.last(entries, "torque_step")
     if ts is not None:
         extras["torque_step"] = {k: np.asarray(v) if isinstance(v, list) else v

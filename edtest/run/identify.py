@@ -134,7 +134,10 @@ def identify_latency(setup: TestSetup, bench: Any, *, max_delay_s: float = 0.4
     return LatencyIdentification(speed, torque, n_fit * dt, excerpt(rows, dt)), None, out
 
 
-def with_identified(setup: TestSetup, ident: LatencyIdentification) -> TestSetup:
-    """The setup with the controller's latency estimates set to the identified ones."""
-    return replace(setup, control=replace(setup.control, speed_latency_s=ident.speed.latency_s,
-                                          torque_latency_s=ident.torque.latency_s))
+def with_identified(setup: TestSetup, ident: LatencyIdentification | dict[str, Any]) -> TestSetup:
+    """The setup with the controller's latency estimates set to the identified ones (from the
+    identification, or its :meth:`LatencyIdentification.extras` as a run folder keeps them)."""
+    data = ident.extras() if isinstance(ident, LatencyIdentification) else ident
+    return replace(setup, control=replace(
+        setup.control, speed_latency_s=float(data["speed"]["latency_s"]),
+        torque_latency_s=float(data["torque"]["latency_s"])))
