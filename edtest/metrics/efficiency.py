@@ -7,9 +7,23 @@ samples inside it the efficiency is energy-weighted:
 - regeneration (torque < 0): eta = sum(DC energy) / sum(mechanical energy) (inverted: the
   shaft drives, the battery receives).
 
-Mechanical power is ``meas_torque_nm * meas_speed`` (rad/s); DC power is ``dc_power_w`` = U*I.
-The simulated plant's DC power carries every loss of the EDS (motor and inverter), so this is the
-system efficiency, the figure a road test's DC-side logging gives.
+Mechanical energy is the flange's, ``meas_torque_nm * meas_speed`` (rad/s) summed, plus the
+change of the rotor's kinetic energy over each stretch spent in the region (below). DC power is
+``dc_power_w`` = U*I. The simulated plant's DC power carries every loss of the EDS (motor and
+inverter), so this is the system efficiency, the figure a road test's DC-side logging gives.
+
+The rotor's kinetic energy
+    GB/T 18488 measures efficiency at steady operating points, where the flange carries all of the
+    motor's mechanical power. On a driving cycle the rotor (inertia J, the EDS's
+    ``rotor_inertia_kgm2``) speeds up and slows down between the air gap and the flange: when the
+    bus pulls away, part of the converted power goes into the rotor and never reaches the flange
+    (the flange under-reads the EDS's efficiency); when it brakes, the rotor's kinetic energy is
+    converted on top of what the flange delivers (regeneration over-reads it: +1.5 points on the
+    CCBC bus). The metric adds the rotor's kinetic energy change back, exactly, stretch by stretch:
+    over samples i0..i1 inside the region, sum(J omega alpha dt) = J (omega_i1^2 - omega_i0^2) / 2
+    (no derivative of a noisy, quantised speed is needed; each end point's speed error costs
+    J omega d_omega, joules). So every sample counts, transients included, and the figure is the
+    one the steady-state method gives at the same points.
 
 A region that was never visited gives NaN with a reason (the check fails with that message).
 """
@@ -87,6 +101,7 @@ def region_efficiency(
     dt_s: float,
     speed_range_rpm: tuple[float, float],
     torque_range_nm: tuple[float, float],
+    rotor_inertia_kgm2: float = 0.0,
 ) -> RegionEfficiency:
     """Energy-weighted EDS efficiency over the samples inside an operating region.
 
@@ -105,6 +120,9 @@ def region_efficiency(
     torque_range_nm
         (low, high) torque of the region, N*m, inclusive; both >= 0 (motoring, with torque > 0)
         or both <= 0 (regeneration, with torque < 0).
+    rotor_inertia_kgm2
+        The EDS rotor's inertia, kg*m^2: its kinetic energy change over each stretch in the
+        region is added to the flange's energy (module docstring); 0 takes the flange alone.
 
     Returns
     -------
@@ -132,8 +150,9 @@ def region_efficiency(
             math.nan, mode, 0.0, 0.0, 0.0, 0, f"operating region {label} was never visited"
         )
     sign = 1.0 if mode == "motoring" else -1.0
-    mech_kwh = sign * float(np.dot(torque_nm[inside], rpm_to_radps(speed_rpm[inside]))) * dt_s
-    mech_kwh /= J_PER_KWH
+    mech_j = float(np.dot(torque_nm[inside], rpm_to_radps(speed_rpm[inside]))) * dt_s
+    mech_j += rotor_kinetic_change_j(speed_rpm, inside, rotor_inertia_kgm2)
+    mech_kwh = sign * mech_j / J_PER_KWH
     dc_kwh = sign * float(dc_power_w[inside].sum()) * dt_s / J_PER_KWH
     num, den = (mech_kwh, dc_kwh) if mode == "motoring" else (dc_kwh, mech_kwh)
     reason = ""
@@ -148,6 +167,31 @@ def region_efficiency(
     return RegionEfficiency(eff, mode, mech_kwh, dc_kwh, n * dt_s, n, reason)
 
 
+def rotor_kinetic_change_j(speed_rpm: np.ndarray, inside: np.ndarray,
+                           rotor_inertia_kgm2: float) -> float:
+    """The rotor's kinetic energy gained over the stretches where ``inside`` holds, J.
+
+    Over a stretch of samples i0..i1 the energy is J (omega_i1^2 - omega_i0^2) / 2, the exact
+    sum of J omega alpha dt; the stretches' energies are added.
+
+    Parameters
+    ----------
+    speed_rpm
+        Measured motor speed, rpm.
+    inside
+        Boolean mask of the samples in the region.
+    rotor_inertia_kgm2
+        Rotor inertia, kg*m^2.
+    """
+    if rotor_inertia_kgm2 == 0.0 or not inside.any():
+        return 0.0
+    edges = np.diff(inside.astype(np.int8), prepend=np.int8(0), append=np.int8(0))
+    first = np.flatnonzero(edges == 1)
+    last = np.flatnonzero(edges == -1) - 1
+    w_first, w_last = rpm_to_radps(speed_rpm[first]), rpm_to_radps(speed_rpm[last])
+    return 0.5 * rotor_inertia_kgm2 * float(np.sum(w_last * w_last - w_first * w_first))
+
+
 def region_columns(record: RunRecord) -> Columns:
     """The channels :func:`region_efficiency_of` reads, copied once for several regions."""
     return Columns(record, (COL_MEAS_SPEED_RPM, COL_MEAS_TORQUE_NM, COL_DC_POWER_W))
@@ -159,7 +203,8 @@ def region_efficiency_of(
     torque_range_nm: tuple[float, float],
     columns: Columns | None = None,
 ) -> RegionEfficiency:
-    """:func:`region_efficiency` of a record (measured speed and torque, ``dc_power_w``).
+    """:func:`region_efficiency` of a record (measured speed and torque, ``dc_power_w``), the
+    rotor's kinetic energy taken out with the EDS's ``rotor_inertia_kgm2`` of the record's setup.
 
     Pass one :class:`~edtest.metrics._arrays.Columns` of the record (``region_columns(record)``)
     when evaluating several regions, so the channels are copied once.
@@ -171,4 +216,5 @@ def region_efficiency_of(
         record.dt_s,
         speed_range_rpm,
         torque_range_nm,
+        record.setup.eds.rotor_inertia_kgm2,
     )

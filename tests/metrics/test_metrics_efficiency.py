@@ -71,3 +71,49 @@ def test_bad_regions_are_input_errors():
         region_efficiency_of(rec, (0.0, 1000.0), (-100.0, 100.0))
     with pytest.raises(InputError, match="low, high"):
         region_efficiency_of(rec, (1000.0, 0.0), (0.0, 100.0))
+
+
+def _braking_rotor(inertia_kgm2: float, eta: float = 0.9):
+    """A rotor braked from 2000 to 500 rpm in 3 s at -800 N*m on its shaft side (after the air
+    gap and the drag): the flange reads that torque minus J alpha, the DC side returns eta of the
+    shaft-side power (the steady-state efficiency at every sample)."""
+    n = 300
+    speed = np.linspace(2000.0, 500.0, n)
+    alpha = np.gradient(speed * 2.0 * math.pi / 60.0, DT)
+    shaft_nm = np.full(n, -800.0)
+    flange_nm = shaft_nm - inertia_kgm2 * alpha
+    dc_w = eta * shaft_nm * speed * 2.0 * math.pi / 60.0
+    return speed, flange_nm, dc_w
+
+
+def test_braking_rotor_kinetic_energy_is_taken_out():
+    # 1.2 kg*m^2 decelerating at 52 rad/s^2: the flange sees 62.8 N*m less braking torque than
+    # the shaft side converts, so the flange's figure over-reads by 7.9 points (97.9 vs 90 %)
+    speed, flange_nm, dc_w = _braking_rotor(1.2)
+    flange_only = region_efficiency(speed, flange_nm, dc_w, DT, (0.0, 3000.0), (-2000.0, -100.0))
+    assert flange_only.efficiency_pct > 97.0
+    fixed = region_efficiency(speed, flange_nm, dc_w, DT, (0.0, 3000.0), (-2000.0, -100.0),
+                              rotor_inertia_kgm2=1.2)
+    assert fixed.efficiency_pct == pytest.approx(90.0, abs=0.05)
+
+
+def test_kinetic_energy_is_summed_over_each_stretch_in_the_region():
+    # the region 600-1500 rpm cuts the ramp: only that stretch's kinetic energy counts
+    speed, flange_nm, dc_w = _braking_rotor(1.2)
+    fixed = region_efficiency(speed, flange_nm, dc_w, DT, (600.0, 1500.0), (-2000.0, -100.0),
+                              rotor_inertia_kgm2=1.2)
+    assert fixed.efficiency_pct == pytest.approx(90.0, abs=0.05)
+    # the same region visited twice (a second, identical braking): the same figure
+    twice = [np.concatenate([a, a]) for a in (speed, flange_nm, dc_w)]
+    again = region_efficiency(*twice, DT, (600.0, 1500.0), (-2000.0, -100.0),
+                              rotor_inertia_kgm2=1.2)
+    assert again.efficiency_pct == pytest.approx(fixed.efficiency_pct, abs=1e-9)
+    assert again.mech_energy_kwh == pytest.approx(2.0 * fixed.mech_energy_kwh, rel=1e-12)
+
+
+def test_record_takes_the_eds_rotor_inertia():
+    speed, flange_nm, dc_w = _braking_rotor(1.2)
+    rec = make_record(speed.size, meas_speed_rpm=speed, meas_torque_nm=flange_nm, dc_power_w=dc_w)
+    assert rec.setup.eds.rotor_inertia_kgm2 == 1.2
+    r = region_efficiency_of(rec, (0.0, 3000.0), (-2000.0, -100.0))
+    assert r.efficiency_pct == pytest.approx(90.0, abs=0.05)
