@@ -1,9 +1,7 @@
-"""A run folder's life: streamed while the run goes, reported from disk, resumed after a stop.
+"""A run folder's life after its run: reported from disk, resumed after a stop.
 
-``start`` creates the folder of a plan run before its first step and opens the stream
-(:mod:`edtest.run.stream`) and the journal (:mod:`edtest.run.journal`) in it; ``finished`` drops
-the streamed segments once a normally ended run's final data files are written (they hold the
-same rows). ``record_from_folder`` rebuilds the :class:`~edtest.record.RunRecord` of any run
+While the run goes, :mod:`edtest.livefolder` creates the folder, streams into it and finishes
+it. ``record_from_folder`` rebuilds the :class:`~edtest.record.RunRecord` of any run
 folder (complete, stopped, or killed mid-run) from the journal and the recording;
 ``report_folder`` (``edtest report RUN_DIR``) checks and reports it; ``resume_folder``
 (``edtest resume RUN_DIR``) continues an interrupted run from its last completed cycle.
@@ -12,7 +10,6 @@ folder (complete, stopped, or killed mid-run) from the journal and the recording
 from __future__ import annotations
 
 import math
-import shutil
 import time
 from datetime import UTC, datetime
 from pathlib import Path
@@ -21,56 +18,14 @@ from typing import Any
 import numpy as np
 
 from edtest.errors import EdtestError, InputError
+from edtest.livefolder import close_stream, finished
 from edtest.record import STOP_TEXT, RunRecord, StopCode, StopReason
 from edtest.run import journal as jr
-from edtest.run.stream import FLUSH_S, SEGMENT_GLOB, RunStream, StreamOptions, read_recording
+from edtest.run.stream import FLUSH_S, SEGMENT_GLOB, RunStream, read_recording
 
 
 def _utc(unix_s: float) -> str:
     return datetime.fromtimestamp(unix_s, UTC).isoformat(timespec="seconds")
-
-
-def start(plan: Any, system: str | None, bench: Any, report_root: Path,
-          options: StreamOptions | None = None) -> tuple[Path, RunStream]:
-    """Create the run folder, journal the run's identity, open the stream.
-
-    Parameters
-    ----------
-    plan, system
-        The loaded plan and the drive system (comparison plans) being run.
-    bench
-        The :class:`~edtest.session.BenchOptions`.
-    report_root
-        Parent folder of the run folder.
-    options
-        Flush interval and precision of the recording (None: the defaults).
-    """
-    options = options or StreamOptions()
-    flush_s, full_precision = options.flush_s, options.full_precision
-    from edtest.report.folder import make_folder
-
-    meta = plan.meta(system)
-    meta["started_utc"] = datetime.now(UTC).isoformat(timespec="seconds")
-    folder = make_folder(Path(report_root), meta["plan_name"], meta, None)
-    jr.append_entry(folder, {
-        "kind": "start", "plan_path": str(Path(plan.path).resolve()),
-        "plan_sha256": plan.sha256, "plan_text": plan.text, "system": system,
-        "bench": {"spec": bench.spec, "profile": None if bench.profile is None
-                  else str(Path(bench.profile).resolve()), "realtime": bench.realtime},
-        "dt_s": plan.to_setup(system).control.dt_s, "started_unix": time.time(),
-        "flush_s": flush_s, "full_precision": full_precision,
-    })
-    stream = RunStream(folder, plan.to_setup(system).control.dt_s, flush_s=flush_s,
-                       full_precision=full_precision)
-    return folder, stream
-
-
-def finished(folder: Path, record: RunRecord) -> None:
-    """After the final data files are written: drop the streamed segments of a run that ended
-    normally (``signals.parquet`` holds the same rows); a stopped run keeps them (resumable)."""
-    if record.stop.code.completed and (folder / "signals.parquet").is_file():
-        for path in folder.glob(SEGMENT_GLOB):
-            path.unlink()
 
 
 def _read_parquet(path: Path) -> np.ndarray:
@@ -271,18 +226,3 @@ def _last_write_unix(folder: Path) -> float:
     """When the interrupted session last wrote to the folder (its journal or recording), s."""
     paths = [folder / jr.JOURNAL, *folder.glob(SEGMENT_GLOB)]
     return max(p.stat().st_mtime for p in paths if p.exists())
-
-
-def close_stream(stream: RunStream) -> str:
-    """Close a run's stream; "" or, when the writer failed (a full disk), what went wrong: the
-    run itself goes on and keeps its record in memory, so this never raises."""
-    try:
-        stream.close()
-    except Exception as error:  # noqa: BLE001 - reported in the record's extras, never hidden
-        return f"the streamed recording of {stream.folder} failed: {type(error).__name__}: {error}"
-    return ""
-
-
-def remove_unstarted(folder: Path) -> None:
-    """Remove a run folder whose bench never opened (nothing recorded in it)."""
-    shutil.rmtree(folder, ignore_errors=True)

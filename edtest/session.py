@@ -148,7 +148,7 @@ def execute_plan(plan: Plan, system: str | None, *, bench: BenchOptions, report_
 def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_root: Path | None,
                   pdf: bool, progress: ProgressFn | None,
                   recording: StreamOptions | None) -> PlanRun:
-    from edtest import runfolder
+    from edtest import livefolder
     from edtest.run.stream import StreamOptions
 
     recording = recording or StreamOptions()
@@ -164,7 +164,7 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
     staging = None if report_root is None else report_root / f"can-logs-{os.getpid()}"
     folder = stream = None
     if report_root is not None:  # the run folder first: the run streams its data into it
-        folder, stream = runfolder.start(plan, system, bench, report_root, recording)
+        folder, stream = livefolder.start(plan, system, bench, report_root, recording)
     stream_error = ""
     try:
         record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
@@ -172,8 +172,8 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
         run.record = record
     except BenchConnectionError:
         if folder is not None and stream is not None:
-            runfolder.close_stream(stream)
-            runfolder.remove_unstarted(folder)
+            livefolder.close_stream(stream)
+            livefolder.remove_unstarted(folder)
             stream = None
         raise
     except (Exception, KeyboardInterrupt) as error:  # noqa: BLE001 - kept, so the checks fail
@@ -181,7 +181,7 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
         return run
     finally:
         if stream is not None:
-            stream_error = runfolder.close_stream(stream)
+            stream_error = livefolder.close_stream(stream)
     if stream_error:  # the run's own record is whole: the report says what the stream lost
         record.extras["stream_error"] = stream_error
     record.meta["full_precision"] = recording.full_precision
@@ -198,7 +198,7 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
         with _phase(progress, "report"):
             _write_report(run, folder.parent, pdf, folder)
         if run.report is not None:
-            runfolder.finished(folder, record)
+            livefolder.finished(folder, record)
         try:  # the CAN log was moved into the run folder: drop the emptied staging folder
             if staging is not None:
                 staging.rmdir()

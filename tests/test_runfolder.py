@@ -159,8 +159,8 @@ def test_report_of_a_folder_without_a_journal_is_one_clear_line(tmp_path):
 
 
 def test_a_failing_stream_writer_never_stalls_or_breaks_the_run(tmp_path, monkeypatch):
+    from edtest.livefolder import close_stream
     from edtest.run import stream as st
-    from edtest.runfolder import close_stream
 
     monkeypatch.setattr(st, "MAX_PENDING_BYTES", 1000)
     s = st.RunStream(tmp_path, 0.01)
