@@ -1,7 +1,7 @@
 """``edtest conformance --bench IFACE[:CHANNEL]``: a device set tested against docs/can.md.
 
 Before any test run, the conformance test drives the bench's devices through a fixed sequence
-(:func:`edtest.conformance.clauses.sequence`: listen, idle, battery simulator on, speed, torque,
+(:func:`edtest.conformance.sequence.sequence`: listen, idle, battery simulator on, speed, torque,
 Standby, RampDown, Off, commands lost, fault reset, a bad command frame, reset, silence) in real
 time, keeps every feedback frame, and judges each clause of the specification for each device
 and message: periods and jitter, identifier types and lengths, checksums, alive counters, mode
@@ -31,7 +31,9 @@ import can
 
 from edtest.bench.pacing import frozen_heap
 from edtest.bench.profile import BenchProfile, load_profile
-from edtest.conformance.clauses import SPEC, ClauseResult, Spec, judge, sequence_for
+from edtest.conformance.clauses import judge
+from edtest.conformance.judging import ClauseResult
+from edtest.conformance.sequence import SPEC, Spec, sequence_for
 from edtest.conformance.tester import drive
 from edtest.control.system import make_control
 from edtest.params import TestSetup

@@ -1,0 +1,84 @@
+"""The frame clauses (F1-F5 of ``docs/can.md``): what each feedback message looks like on the bus."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from edtest.conformance.judging import Judge
+
+
+def judge_frames(j: Judge) -> None:
+    """F1-F5 for each feedback message: identifier and length, period and jitter, sent without
+    commands, checksum, alive counter."""
+    sp = j.spec
+    listen = j.frames("listen")
+    for codec in j.profile.feedback:
+        mine = [f for f in j.trace.frames if f.codec is codec]
+        heard = sum(1 for f in listen if f.codec is codec)
+        j.add(
+            "F3",
+            "sent from power-up without any command",
+            codec.name,
+            heard > 0,
+            f"{heard} frames in the first {sp.listen_s:g} s",
+            ">= 1 frame",
+        )
+        wrong = [f for f in j.trace.frames if f.codec is None and f.arbitration_id == codec.frame_id]
+        bad_len = [f for f in mine if f.dlc != codec.message.length]
+        j.add(
+            "F1",
+            "identifier type and length as in the DBC",
+            codec.name,
+            not wrong and not bad_len,
+            f"{len(wrong)} frames with the other identifier type, {len(bad_len)} of another length",
+            f"{'29' if codec.is_extended_id else '11'}-bit, {codec.message.length} bytes, every frame",
+        )
+        stamps = np.array([f.stamp_s for f in mine if f.stamp_s > 0] or [f.t_s for f in mine])
+        gaps = np.diff(stamps) if stamps.size > 2 else np.array([math.nan])
+        cycle = codec.cycle_time_s
+        mean, p99, mx = float(np.mean(gaps)), float(np.percentile(gaps, 99)), float(np.max(gaps))
+        j.add(
+            "F2",
+            "period",
+            codec.name,
+            abs(mean - cycle) <= sp.period_mean_tol * cycle,
+            f"mean {mean * 1e3:.2f} ms over {gaps.size} intervals",
+            f"{cycle * 1e3:g} ms ± {sp.period_mean_tol * 100:g} %",
+        )
+        host = j.trace.host_lateness_p99_s()
+        judged = host <= sp.host_lateness_p99_s
+        j.add(
+            "F2",
+            "jitter",
+            codec.name,
+            p99 <= sp.period_p99_factor * cycle and mx <= sp.period_max_factor * cycle,
+            f"p99 {p99 * 1e3:.1f} ms, max {mx * 1e3:.1f} ms"
+            + ("" if judged else f" (host overloaded: the tester itself woke up {host * 1e3:.1f} ms late, p99)"),
+            f"p99 <= {sp.period_p99_factor * cycle * 1e3:g} ms, max <= {sp.period_max_factor * cycle * 1e3:g} ms",
+            judged,
+        )
+        if codec.checksum_signal is not None:
+            bad = [f for f in mine if f.decoded is not None and f.decoded.checksum_ok is False]
+            example = f" (first: {bad[0].data.hex(' ')})" if bad else ""
+            j.add(
+                "F5",
+                f"checksum {codec.checksum_algorithm}",
+                codec.name,
+                not bad,
+                f"{len(bad)} bad of {len(mine)}{example}",
+                "0 bad",
+            )
+        if codec.alive_signal is not None:
+            counters = [f.decoded.counter for f in mine if f.decoded is not None and f.decoded.counter is not None]
+            bad_steps = sum(1 for a, b in itertools.pairwise(counters) if b != (a + 1) % codec.alive_modulo)
+            j.add(
+                "F4",
+                f"alive counter +1 modulo {codec.alive_modulo}",
+                codec.name,
+                bad_steps == 0 and bool(counters),
+                f"{bad_steps} steps other than +1 in {len(counters)} frames",
+                "0",
+            )
