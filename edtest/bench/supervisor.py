@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from edtest.bench.codec import MessageCodec
-from edtest.bench.profile import ErrorWindow
+from edtest.bench.profile_model import ErrorWindow
 from edtest.record import StopCode
 from edtest.vectors import (
     FAULT_ALIVE_COUNTER,

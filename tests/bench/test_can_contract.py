@@ -20,7 +20,8 @@ from edtest.bench.can import CanBench
 from edtest.bench.contract import contract_lines
 from edtest.bench.emulator import Injection, prepared_command
 from edtest.bench.factory import open_bus, open_virtual_bench
-from edtest.bench.profile import ErrorWindow, Startup, load_profile
+from edtest.bench.profile import load_profile
+from edtest.bench.profile_model import ErrorWindow, Startup
 from edtest.params import Termination, TestSetup, TorqueStep
 from edtest.record import StopCode
 from edtest.run.runner import run_test
