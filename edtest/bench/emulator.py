@@ -33,13 +33,12 @@ from __future__ import annotations
 import math
 import threading
 import time
-from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 import can
 import numpy as np
 
-from edtest.bench.codec import MessageCodec
+from edtest.bench.emulator_io import MODE_OF, Device, Injection, device_of, feedback_values
 from edtest.bench.profile import BenchProfile, load_profile
 from edtest.bench.sim import compiled_plant_step
 from edtest.control.system import make_control
@@ -54,61 +53,16 @@ from edtest.vectors import (
     CMD_ENABLE,
     CMD_SPEED_RPM,
     CMD_TORQUE_NM,
-    FAULT_BATTERY_SIM,
-    FAULT_DYNO,
-    FAULT_EDS,
-    MEAS_DC_CURRENT_A,
     MEAS_DC_VOLTAGE_V,
-    MEAS_FAULT_BITS,
     MEAS_INVERTER_TEMP_C,
     MEAS_SPEED_RPM,
-    MEAS_STATUS_BITS,
-    MEAS_TORQUE_NM,
     MEAS_WINDING_TEMP_C,
     N_MEAS,
-    STATUS_CURRENT_LIMITED,
-    STATUS_DYNO_LIMITED,
-    STATUS_POWER_LIMITED,
-    STATUS_TORQUE_LIMITED,
 )
 
-Device = Literal["dyno", "eds", "bat", "estop"]
 #: Real time: how much missed plant time a late wake-up catches up at once, s.
 MAX_CATCHUP_S = 0.5
-#: The device that receives each logical command signal.
-_DEVICE_OF: dict[str, Device] = {
-    "speed_cmd_rpm": "dyno", "dyno_ramp_rate_rpm_per_s": "dyno", "dyno_mode": "dyno",
-    "torque_cmd_nm": "eds", "eds_mode": "eds",
-    "bat_voltage_cmd_v": "bat", "bat_resistance_cmd_ohm": "bat", "bat_max_discharge_cmd_a": "bat",
-    "bat_max_charge_cmd_a": "bat", "bat_mode": "bat", "emergency_stop": "estop",
-}
-
-
 FAULT_RESET_S = 1.0  # docs/can.md D6: idle commanded this long in valid frames clears a fault
-_MODE_OF: dict[Device, str] = {"dyno": "dyno_mode", "eds": "eds_mode", "bat": "bat_mode"}
-
-
-def _device_of(codec: MessageCodec) -> Device:
-    return _DEVICE_OF.get(codec.logical_names[0], "eds") if codec.logical_names else "eds"
-
-
-@dataclass
-class Injection:
-    """A fault the emulator plays from plant time ``at_s`` on (for tests and dry runs).
-
-    ``kind``: ``stop_feedback`` (send nothing more; ``target`` a message name or "" for all),
-    ``freeze_counter`` / ``jump_counter`` / ``bad_checksum`` (on message ``target``),
-    ``device_fault`` (``target`` = dyno | eds | bat), ``runaway`` (the dynamometer stops
-    following its set-point and modes and accelerates at ``value`` rpm/s, 0: holds its speed,
-    until the emergency stop trips it; the e-stop chain is hard-wired, separate from the
-    converter's control).
-    """
-
-    kind: Literal["stop_feedback", "freeze_counter", "jump_counter", "bad_checksum", "device_fault",
-                  "runaway"]
-    at_s: float
-    target: str = ""
-    value: float = 0.0
 
 
 def prepared_command(setup: TestSetup) -> np.ndarray:
@@ -241,7 +195,7 @@ class BenchEmulator:
         if codec is None or msg.is_error_frame or msg.is_remote_frame:
             return
         self.frames_rx += 1
-        device = _device_of(codec)
+        device = device_of(codec)
         data = bytes(msg.data)
         if len(data) != codec.message.length:
             self._fault(device, f"{codec.name}: {len(data)} bytes")
@@ -264,7 +218,7 @@ class BenchEmulator:
         self.values.update(decoded.values)
         if decoded.values.get("emergency_stop") == "stop" and self.estopped_at_s is None:
             self.estopped_at_s = now_s  # every device trips, latched until a reset at the bench
-        mode_key = _MODE_OF.get(device)  # the e-stop message carries no mode
+        mode_key = MODE_OF.get(device)  # the e-stop message carries no mode
         mode = None if mode_key is None else decoded.values.get(mode_key)
         if mode is not None:
             if mode != "idle":
@@ -292,13 +246,13 @@ class BenchEmulator:
         for device in ("dyno", "eds", "bat"):
             seen = self._rx_time.get(device)
             if seen is not None and self.time_s - seen > self.timeout_s:
-                if self.values.get(_MODE_OF[device], "run") != "idle":  # D9: silence when idle is no fault
+                if self.values.get(MODE_OF[device], "run") != "idle":  # D9: silence when idle is no fault
                     self._fault(device, "command timeout")
-                    self.values[_MODE_OF[device]] = "ramp_down" if device == "dyno" else "idle"
+                    self.values[MODE_OF[device]] = "ramp_down" if device == "dyno" else "idle"
                 self._idle_since[device] = None
                 del self._rx_time[device]
                 for key, codec in self._cmd_by_id.items():
-                    if _device_of(codec) == device:
+                    if device_of(codec) == device:
                         self._rx_counter[key] = None
 
     def _plant_command(self) -> np.ndarray:
@@ -352,34 +306,10 @@ class BenchEmulator:
             if inj.kind == "device_fault" and self.time_s >= inj.at_s:
                 self._fault(inj.target, "injected")  # type: ignore[arg-type]
 
-    def _feedback_values(self) -> dict[str, Any]:
-        m = self.meas
-        status, faults = int(m[MEAS_STATUS_BITS]), int(m[MEAS_FAULT_BITS])
-        v = self.values
-        bat_on = v.get("bat_mode", "run") == "run" and "bat" not in self.faults
-        volts, amps = (m[MEAS_DC_VOLTAGE_V], m[MEAS_DC_CURRENT_A]) if bat_on else (0.0, 0.0)  # D3
-        return {
-            "speed_rpm": m[MEAS_SPEED_RPM], "torque_nm": m[MEAS_TORQUE_NM],
-            "eds_speed_rpm": m[MEAS_SPEED_RPM], "eds_torque_nm": m[MEAS_TORQUE_NM],
-            "dc_voltage_v": volts, "dc_current_a": amps,
-            "eds_dc_voltage_v": volts, "eds_dc_current_a": amps,
-            "winding_temp_c": m[MEAS_WINDING_TEMP_C], "inverter_temp_c": m[MEAS_INVERTER_TEMP_C],
-            "dyno_fault": float("dyno" in self.faults or bool(faults & FAULT_DYNO)),
-            "eds_fault": float("eds" in self.faults or bool(faults & FAULT_EDS)),
-            "bat_fault": float("bat" in self.faults or bool(faults & FAULT_BATTERY_SIM)),
-            "dyno_limited": float(bool(status & STATUS_DYNO_LIMITED)),
-            "torque_limited": float(bool(status & STATUS_TORQUE_LIMITED)),
-            "current_limited": float(bool(status & STATUS_CURRENT_LIMITED)),
-            "power_limited": float(bool(status & STATUS_POWER_LIMITED)),
-            "dyno_mode_fb": "idle" if self.estopped_at_s is not None else (
-                "ramp_down" if self._ramp_rpm is not None else v.get("dyno_mode", "idle")),
-            "eds_mode_fb": "idle" if self.estopped_at_s is not None else v.get("eds_mode", "idle"),
-            "bat_mode_fb": "idle" if self.estopped_at_s is not None else ("run" if bat_on else "idle"),
-        }
-
     def _send_feedback(self) -> None:
         """The feedback messages due this tick (each on its own cycle time, F2)."""
-        values = self._feedback_values()
+        values = feedback_values(self.meas, self.values, self.faults, estopped=self.estopped_at_s is not None,
+                                 ramping=self._ramp_rpm is not None)
         now = self.time_s
         for codec in self.profile.feedback:
             if self.tick - self._fb_sent[codec.name] < self._fb_period[codec.name]:  # the first tick sends all

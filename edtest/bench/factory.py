@@ -254,7 +254,7 @@ def open_virtual_bench(
 
     Lock-step (``realtime=False``): the emulator is stepped right after each set of command
     frames; real time: the emulator runs in its own thread on its own clock. ``injections``
-    (:class:`edtest.bench.emulator.Injection`) make the emulator misbehave, for tests and dry runs.
+    (:class:`edtest.bench.emulator_io.Injection`) make the emulator misbehave, for tests and dry runs.
     """
     from edtest.bench.can import CanBench
     from edtest.bench.emulator import BenchEmulator

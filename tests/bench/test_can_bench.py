@@ -37,7 +37,8 @@ from edtest.bench.can import CanBench
 from edtest.bench.factory import open_bench, open_bus, open_virtual_bench, parse_bench_spec
 from edtest.bench.profile import load_profile
 from edtest.bench.sim import SimBench
-from edtest.bench.emulator import Injection, prepared_command
+from edtest.bench.emulator import prepared_command
+from edtest.bench.emulator_io import Injection
 from edtest.errors import BenchConnectionError
 from edtest.params import TestSetup
 from edtest.record import StopCode

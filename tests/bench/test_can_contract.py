@@ -18,7 +18,8 @@ from spec_devices import (
 from edtest.bench.base import BenchIdentity
 from edtest.bench.can import CanBench
 from edtest.bench.contract import contract_lines
-from edtest.bench.emulator import Injection, prepared_command
+from edtest.bench.emulator import prepared_command
+from edtest.bench.emulator_io import Injection
 from edtest.bench.factory import open_bus, open_virtual_bench
 from edtest.bench.profile import load_profile
 from edtest.bench.profile_model import ErrorWindow, Startup

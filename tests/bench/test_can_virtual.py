@@ -15,7 +15,7 @@ import pytest
 
 from edtest.bench.factory import open_bench, open_virtual_bench
 from edtest.checks.registry import run_checks
-from edtest.bench.emulator import Injection
+from edtest.bench.emulator_io import Injection
 from edtest.metrics.core import compute_metrics
 from edtest.params import TestSetup, Termination
 from edtest.plan import load_plan

@@ -18,7 +18,8 @@ from edtest.vectors import CMD_ENABLE, CMD_SPEED_RPM, CMD_TORQUE_NM, MEAS_SPEED_
 from edtest.bench.factory import open_virtual_bench
 from edtest.bench.profile import load_profile
 from edtest.bench.safestop import SafeStopSequence, StopRules
-from edtest.bench.emulator import Injection, prepared_command
+from edtest.bench.emulator import prepared_command
+from edtest.bench.emulator_io import Injection
 from edtest.params import TestSetup
 from edtest.record import StopCode
 from edtest.run.runner import run_test
