@@ -14,9 +14,7 @@ from typing import Any
 from edtest.bench.can_link import CanLink
 from edtest.bench.safestop import SafeStopSequence, StopRules
 from edtest.errors import BenchError
-from edtest.vectors import (
-    CMD_SPEED_RPM,
-)
+from edtest.vectors import CMD_SPEED_RPM
 
 
 class CanSafeStop(CanLink):
