@@ -30,20 +30,11 @@ from edtest.characterise.setup import voltage_source
 from edtest.checks.registry import CheckParams
 from edtest.params import ControlParams, Termination, TestSetup
 from edtest.plan.model import PlanBase
-from edtest.plan.sections import (
-    BatteryModel,
-    ConversionModel,
-    EdsModel,
-    LimitsModel,
-    NonNegative,
-    Percent,
-    PlantModel,
-    Positive,
-    ReportModel,
-    Section,
-    VehicleModel,
-    _increasing,
-)
+from edtest.plan.sections import NonNegative, Percent, Positive, Section, _increasing
+from edtest.plan.sections_devices import BatteryModel, EdsModel
+from edtest.plan.sections_reference import ReportModel
+from edtest.plan.sections_run import LimitsModel, PlantModel
+from edtest.plan.sections_vehicle import ConversionModel, VehicleModel
 from edtest.plan.setup import (
     bench_plant_params,
     delay_params,

@@ -13,7 +13,10 @@ from edtest.checks.registry import check_types
 from edtest.errors import PlanError
 from edtest.plan.loader import load_plan
 from edtest.plan.model import Plan
-from edtest.plan.sections import ControlModel, EdsModel, SystemModel, VehicleModel
+from edtest.plan.sections_devices import EdsModel
+from edtest.plan.sections_reference import SystemModel
+from edtest.plan.sections_run import ControlModel
+from edtest.plan.sections_vehicle import VehicleModel
 
 
 def validate_command(path: str | Path, *, out: TextIO | None = None, err: TextIO | None = None) -> int:

@@ -16,23 +16,18 @@ from pydantic import Field, PrivateAttr, SerializeAsAny
 from edtest.checks.reference import OperatingPoint, RoadTestRow
 from edtest.checks.registry import CheckParams, Reference
 from edtest.params import TestSetup
-from edtest.plan.sections import (
-    BatteryModel,
+from edtest.plan.sections import Section
+from edtest.plan.sections_devices import BatteryModel, EdsModel
+from edtest.plan.sections_reference import OperatingPointModel, ReportModel, RoadTestModel, SystemModel
+from edtest.plan.sections_run import (
     ControlModel,
-    ConversionModel,
     CycleModel,
-    EdsModel,
     LimitsModel,
-    OperatingPointModel,
     PlantModel,
-    ReportModel,
-    RoadTestModel,
-    Section,
-    SystemModel,
     TerminationModel,
     TorqueStepModel,
-    VehicleModel,
 )
+from edtest.plan.sections_vehicle import ConversionModel, VehicleModel
 from edtest.plan.yamlfile import Marks
 
 

@@ -36,16 +36,9 @@ from edtest.params import (
     TorqueStep,
     VehicleParams,
 )
-from edtest.plan.sections import (
-    BatteryModel,
-    ControlModel,
-    ConversionModel,
-    EdsModel,
-    LimitsModel,
-    PlantModel,
-    TheveninModel,
-    VehicleModel,
-)
+from edtest.plan.sections_devices import BatteryModel, EdsModel, TheveninModel
+from edtest.plan.sections_run import ControlModel, LimitsModel, PlantModel
+from edtest.plan.sections_vehicle import ConversionModel, VehicleModel
 
 if TYPE_CHECKING:
     from edtest.plan.model import Plan
