@@ -76,6 +76,10 @@ class CycleStats:
         status bit reports a limit.
     peak_winding_c, peak_inverter_c
         Highest temperatures, °C.
+    torque_note
+        Where the run's largest torque error comes from (:func:`_torque_note`).
+    run_speed_rms_kmh
+        Speed error RMS over every sample of the run, km/h (NaN without samples).
     """
 
     number: np.ndarray
@@ -94,6 +98,7 @@ class CycleStats:
     peak_winding_c: np.ndarray
     peak_inverter_c: np.ndarray
     torque_note: dict[str, float]
+    run_speed_rms_kmh: float = float("nan")
 
     def __len__(self) -> int:
         return int(self.number.size)
@@ -149,6 +154,8 @@ def cycle_stats(record: RunRecord) -> CycleStats:
         torque_max_error_nm=a["terr_max"], torque_max_error_free_nm=a["terr_free_max"],
         peak_winding_c=a["wind_max"], peak_inverter_c=a["inv_max"],
         torque_note=_torque_note(record, run, k),
+        run_speed_rms_kmh=(float(np.sqrt(a["err2"].sum() / a["count"].sum()))
+                           if starts.size else float("nan")),
     )
 
 

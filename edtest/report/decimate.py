@@ -8,6 +8,7 @@ largest value in time order, so a one-sample spike is still drawn at its full he
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 #: Buckets across a full-width plot: 17 cm / 1200 = 0.14 mm per bucket, finer than the 0.8 pt
@@ -51,50 +52,69 @@ def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS,
     Parameters
     ----------
     data
-        Samples [n, k] (a run record's row-major array: read once, in cache-sized chunks).
+        Samples [n, k] (a run record's row-major array: read once, row by row, in one compiled
+        pass; no copy of the columns).
     n_buckets
         Buckets per column.
     columns
-        Only these columns of ``data`` (taken chunk by chunk: no copy of the whole columns);
-        the result's columns are in this order.
+        Only these columns of ``data``; the result's columns are in this order.
 
     Returns
     -------
     np.ndarray
-        int64 [m, k]: per column the first index, per bucket the min and max index in time order,
-        the tail bucket's, then the last index (repeats possible). For ``n <= 2 * n_buckets``
-        every index.
+        int64 [m, k]: per column the first index, per bucket the min and max index in time order
+        (the first of equal values; a bucket holding a NaN gives its first NaN's index twice, a
+        gap), the tail bucket's, then the last index (repeats possible). For
+        ``n <= 2 * n_buckets`` every index.
     """
     n = data.shape[0]
-    k = data.shape[1] if columns is None else len(columns)
-
-    def rows(a: int, b: int) -> np.ndarray:
-        return data[a:b] if columns is None else data[a:b][:, columns]
-
+    cols = np.arange(data.shape[1]) if columns is None else np.asarray(columns, np.int64)
     if n <= 2 * n_buckets or n_buckets < 1:
-        return np.repeat(np.arange(n)[:, None], k, axis=1)
+        return np.repeat(np.arange(n)[:, None], cols.size, axis=1)
     size = -(-n // n_buckets)  # ceil
-    n_full = n // size
-    parts = [np.zeros((1, k), np.int64)]
-    step = max(1, (1 << 21) // (size * k))  # ~16 MB of record per chunk
-    for b0 in range(0, n_full, step):
-        b1 = min(b0 + step, n_full)
-        parts.append(_extremes(rows(b0 * size, b1 * size).reshape(b1 - b0, size, k),
-                               b0 * size, size))
-    if n_full * size < n:  # the tail bucket
-        tail = rows(n_full * size, n)
-        parts.append(_extremes(tail[None], n_full * size, tail.shape[0]))
-    parts.append(np.full((1, k), n - 1, np.int64))
-    return np.concatenate(parts)
+    n_total = -(-n // size)  # whole buckets and the tail bucket
+    out = np.empty((2 * n_total + 2, cols.size), np.int64)
+    _envelope_kernel(data, cols.astype(np.int64), size, out)
+    return out
 
 
-def _extremes(blocks: np.ndarray, start: int, size: int) -> np.ndarray:
-    """[2 * buckets, k] indices of each bucket's min and max, in time order, from ``start``."""
-    cols = np.ascontiguousarray(blocks.transpose(0, 2, 1))  # (buckets, k, size)
-    i_min, i_max = cols.argmin(axis=2), cols.argmax(axis=2)  # NaN: its index (a gap)
-    base = start + np.arange(blocks.shape[0])[:, None] * size
-    first, second = np.minimum(i_min, i_max) + base, np.maximum(i_min, i_max) + base
-    return np.stack([first, second], axis=1).reshape(-1, blocks.shape[2])
+@numba.njit(cache=True, nogil=True)
+def _envelope_kernel(data: np.ndarray, cols: np.ndarray, size: int,
+                     out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Fill ``out`` (see :func:`envelope_indices`): per bucket of ``size`` rows and per column
+    the indices of its min and max, as ``argmin``/``argmax`` give them, in time order."""
+    n, k = data.shape[0], cols.size
+    i_lo = np.empty(k, np.int64)
+    i_hi = np.empty(k, np.int64)
+    i_nan = np.empty(k, np.int64)
+    v_lo = np.empty(k)
+    v_hi = np.empty(k)
+    out[0, :] = 0
+    row = 1
+    for a in range(0, n, size):
+        i_lo[:] = -1
+        i_nan[:] = -1
+        for i in range(a, min(a + size, n)):
+            for j in range(k):
+                x = data[i, cols[j]]
+                if x != x:
+                    if i_nan[j] < 0:
+                        i_nan[j] = i
+                elif i_lo[j] < 0:
+                    i_lo[j] = i_hi[j] = i
+                    v_lo[j] = v_hi[j] = x
+                elif x < v_lo[j]:
+                    i_lo[j], v_lo[j] = i, x
+                elif x > v_hi[j]:
+                    i_hi[j], v_hi[j] = i, x
+        for j in range(k):
+            if i_nan[j] >= 0:
+                out[row, j] = out[row + 1, j] = i_nan[j]
+            else:
+                out[row, j] = min(i_lo[j], i_hi[j])
+                out[row + 1, j] = max(i_lo[j], i_hi[j])
+        row += 2
+    out[row, :] = n - 1
 
 
 def band_buckets(

@@ -168,8 +168,9 @@ def preview_figure(plots: RunPlots) -> FigureSpec | None:
         ps.pad_ylim(ax)
         ps.legend_above(ax, ncols=1)
     ps.save_svg(fig, plots.dir / "preview_vs_none.svg")
-    rms = [tracking_error(np.asarray(m, float), np.asarray(d, float)).rms for m, d in
-           ((plots.col(COL_MEAS_SPEED_KMH), plots.col(COL_DEMAND_SPEED_KMH)), (measb, demb))]
+    # The run's RMS from the per-cycle pass (every sample, summed once), the baseline's here.
+    rms = [plots.stats.run_speed_rms_kmh,
+           tracking_error(np.asarray(measb, float), np.asarray(demb, float)).rms]
     peak = [float(np.nanmax(np.abs(e))) if e.size else float("nan")
             for e in (measb[vb] - demb[vb], meas - demand)]
     return FigureSpec(

@@ -36,6 +36,11 @@ BLACK, BLUE, ORANGE, GREEN, VERMILION, SKY, PURPLE, YELLOW = (
     "#000000", "#0072B2", "#E69F00", "#009E73", "#D55E00", "#56B4E9", "#CC79A7", "#F0E442")
 DEMAND_COLOR = "#444444"
 
+#: Resolution of the rasterized data inside the SVGs, dpi: at the 17 cm figure width 1000 px, a
+#: 0.8 pt line 1.7 px wide; 56 % of the pixels of 200 dpi to draw, encode, embed and
+#: re-encode into the PDF (WeasyPrint), with no visible difference in print.
+RASTER_DPI = 150
+
 STYLE: dict[str, object] = {
     "font.family": "DejaVu Sans",
     "font.size": 9.0,
@@ -56,7 +61,7 @@ STYLE: dict[str, object] = {
     "svg.fonttype": "none",
     "svg.hashsalt": "edtest-report",
     "figure.dpi": 100,
-    "savefig.dpi": 200,
+    "savefig.dpi": RASTER_DPI,
     "savefig.bbox": "standard",
     "figure.constrained_layout.use": True,
 }
@@ -76,8 +81,8 @@ def new_figure(height_cm: float, nrows: int = 1, ncols: int = 1, **kwargs: objec
     return fig, axes
 
 
-#: Traces with more points than this are drawn as an embedded 200 dpi image inside the SVG:
-#: axes, ticks and text stay vector (sharp at any zoom), the dense data cost a fraction to
+#: Traces with more points than this are drawn as an embedded :data:`RASTER_DPI` image inside
+#: the SVG: axes, ticks and text stay vector (sharp at any zoom), the dense data cost a fraction to
 #: write, to read and to draw into the PDF (WeasyPrint draws SVG paths point by point).
 RASTER_POINTS = 400
 #: Markers are one SVG element each (and costlier to draw than a path's points): more than this
@@ -90,7 +95,10 @@ def rasterize_dense(fig: Figure) -> None:
     from matplotlib.collections import Collection
     from matplotlib.lines import Line2D
 
-    for artist in fig.findobj(lambda a: isinstance(a, (Line2D, Collection))):
+    # The data artists live in the axes (a figure-wide findobj would also build every tick).
+    artists = [a for ax in fig.axes for a in (*ax.lines, *ax.collections)]
+    artists += [a for a in (*fig.lines, *fig.artists) if isinstance(a, (Line2D, Collection))]
+    for artist in artists:
         n: int
         markers: int
         if isinstance(artist, Line2D):
@@ -107,14 +115,15 @@ def rasterize_dense(fig: Figure) -> None:
 
 
 def save_svg(fig: Figure, path: Path) -> Path:
-    """Write ``fig`` as SVG (no timestamp, stable ids; dense traces rasterized) and free it."""
+    """Write ``fig`` as SVG (no timestamp, stable ids; dense traces rasterized)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     rasterize_dense(fig)
     with atomic_path(path, durable=False) as tmp:  # figures are redrawn from the data
         fig.savefig(tmp, format="svg", metadata={"Date": None, "Creator": "edtest report"})
     if CHECK_LAYOUT:
         LAYOUT_PROBLEMS[path.name] = layout_problems(fig)
-    fig.clear()
+    # No fig.clear(): it clears every axes (builds their ticks anew) only to drop them; a figure
+    # of the object API is in no registry and goes with its last reference.
     return path
 
 

@@ -11,8 +11,10 @@ from report_synth import synthetic_record
 
 from edtest.checks.result import CheckResult
 from edtest.metrics import Metric
+from edtest.metrics.tracking import tracking_error
+from edtest.report.cyclestats import cycle_stats
 from edtest.report.decimate import (
-    band_buckets, busiest_window, envelope_indices, minmax_envelope,
+    band_buckets, busiest_window, coarsen_envelope, envelope_indices, minmax_envelope,
 )
 from edtest.report.effmap import (
     load_map, operating_grid, peak_map_efficiency_pct, peak_measured_efficiency_pct,
@@ -22,6 +24,9 @@ from edtest.report.identity import overall_verdict, resolve_plan, sha256_of, sto
 from edtest.report.results import metric_groups, metric_row, table2_rows
 from edtest.params import EdsParams
 from edtest.record import StopCode, StopReason
+from edtest.signals import (
+    COL_DC_CURRENT_A, COL_DC_VOLTAGE_V, COL_DEMAND_SPEED_KMH, COL_MEAS_SPEED_KMH, COL_SOC,
+)
 
 
 # --- decimation ---------------------------------------------------------------------------
@@ -62,6 +67,54 @@ def test_envelope_of_all_columns_at_once_matches_one_by_one() -> None:
         y_multi = data[col[np.concatenate([[True], np.diff(col) > 0])], c]
         np.testing.assert_array_equal(y_multi, y1)
         assert data[col, c].max() == data[:, c].max() and data[col, c].min() == data[:, c].min()
+
+
+def _envelope_reference(data: np.ndarray, n_buckets: int) -> np.ndarray:
+    """envelope_indices bucket by bucket with numpy's argmin/argmax (the definition)."""
+    n, k = data.shape
+    size = -(-n // n_buckets)
+    parts = [np.zeros((1, k), np.int64)]
+    for a in range(0, n, size):
+        lo, hi = data[a:a + size].argmin(axis=0) + a, data[a:a + size].argmax(axis=0) + a
+        parts.append(np.stack([np.minimum(lo, hi), np.maximum(lo, hi)]))
+    return np.concatenate(parts + [np.full((1, k), n - 1)])
+
+
+def test_compiled_envelope_is_numpys_argmin_argmax_per_bucket() -> None:
+    rng = np.random.default_rng(1)
+    data = rng.integers(0, 4, size=(100_003, 6)).astype(float)  # ties everywhere, a tail bucket
+    data[500:700, 2] = np.nan  # whole buckets of NaN and a single NaN: gaps at the first NaN
+    data[1234, 3] = np.nan
+    data[-5:, 4] = np.inf
+    data[:300, 5] = -np.inf
+    for n_buckets in (7, 300, 1000):
+        ref = _envelope_reference(data, n_buckets)
+        np.testing.assert_array_equal(envelope_indices(data, n_buckets), ref)
+        np.testing.assert_array_equal(envelope_indices(data, n_buckets, [5, 1, 3]),
+                                      ref[:, [5, 1, 3]])
+
+
+def test_whole_run_envelope_keeps_every_peak_of_the_record() -> None:
+    """The static figures' envelope (coarsened from the interactive one) still holds each
+    channel's largest and smallest sample, a one-sample spike included."""
+    rec = synthetic_record(2, 0.05)
+    rec.data[12_345, COL_DC_VOLTAGE_V] = 1e4  # a one-sample spike on the DC voltage
+    rec.data[23_456, COL_DC_CURRENT_A] = -1e4  # and a dip on the DC current
+    cols = [COL_DC_VOLTAGE_V, COL_DC_CURRENT_A, COL_SOC]
+    fine = envelope_indices(rec.data, 200 * 6, cols)
+    coarse = coarsen_envelope(rec.data, fine, cols, 6)
+    assert coarse.shape[0] <= 2 * 200 + 4
+    for k, c in enumerate(cols):
+        for idx in (fine[:, k], coarse[:, k]):
+            assert rec.data[idx, c].max() == rec.data[:, c].max()
+            assert rec.data[idx, c].min() == rec.data[:, c].min()
+            assert np.all(np.diff(idx) >= 0)  # time order kept
+
+
+def test_run_speed_rms_from_the_cycle_pass_is_the_whole_run_rms() -> None:
+    rec = synthetic_record(3, 0.1)
+    expected = tracking_error(rec.data[:, COL_MEAS_SPEED_KMH], rec.data[:, COL_DEMAND_SPEED_KMH])
+    assert cycle_stats(rec).run_speed_rms_kmh == pytest.approx(expected.rms, rel=1e-12)
 
 
 def test_band_buckets_never_narrow_the_band() -> None:
