@@ -16,7 +16,6 @@ import numba
 import numpy as np
 
 from edtest.constants import J_PER_KWH, KMH_PER_MPS, PCT_PER_UNIT
-from edtest.metrics.tracking import tolerance_band
 from edtest.record import RunRecord
 from edtest.signals import (
     COL_CYCLE_INDEX,
@@ -128,14 +127,12 @@ def cycle_stats(record: RunRecord) -> CycleStats:
     """The per-cycle figures of ``record``: one compiled pass over the full-rate rows."""
     d, dt = record.data, record.dt_s
     index, starts, stops = cycle_bounds(d[:, COL_CYCLE_INDEX])
-    dem = np.ascontiguousarray(d[:, COL_DEMAND_SPEED_KMH])
-    lower, upper = tolerance_band(dem, dt, BAND_KMH, BAND_S)
+    half = int(round(BAND_S / dt))  # the band's window: 2 * half + 1 samples (window_samples)
     k = max(1, int(round(STEP_WINDOW_S / dt)))
     acc = np.zeros((starts.size, len(_SUMS)))
     run = np.full(6, np.nan)  # max error, its index, limited max, limited samples, steady max
     if starts.size:
-        _row_pass(d, starts, stops, lower, upper, dt, k, STEP_NM, acc, run)
-    del lower, upper, dem
+        _row_pass(d, starts, stops, half, BAND_KMH, dt, k, STEP_NM, acc, run)
     a = {name: acc[:, j] for j, name in enumerate(_SUMS)}
     count = np.maximum(a["count"], 1.0)
     dist_km = a["dist_m"] / 1000.0
@@ -188,12 +185,23 @@ def _torque_note(record: RunRecord, run: np.ndarray, k: int) -> dict[str, float]
 
 
 @numba.njit(cache=True)
-def _row_pass(d: np.ndarray, starts: np.ndarray, stops: np.ndarray, lower: np.ndarray,
-              upper: np.ndarray, dt: float, k: int, step_nm: float, acc: np.ndarray,
+def _row_pass(d: np.ndarray, starts: np.ndarray, stops: np.ndarray, half: int, band_kmh: float,
+              dt: float, k: int, step_nm: float, acc: np.ndarray,
               run: np.ndarray) -> None:  # pragma: no cover - compiled
     """Per-cycle sums and maxima (``acc``, columns :data:`_SUMS`) and the run's torque-error
-    figures (``run``) in one pass over the rows of ``d``."""
+    figures (``run``) in one pass over the rows of ``d``.
+
+    The tolerance band of the demand speed is built on the way, as
+    :func:`edtest.metrics.tracking.tolerance_band` builds it (the demand's min and max over
+    ``[i - half, i + half]`` -/+ ``band_kmh``, the lower edge clipped at 0), from two monotonic
+    queues of row indices (ring buffers of the window's length): no band arrays.
+    """
     n = d.shape[0]
+    cap = 2 * half + 3
+    q_hi = np.empty(cap, np.int64)  # rows whose demand may still be the window's max / min
+    q_lo = np.empty(cap, np.int64)
+    h_hi = n_hi = h_lo = n_lo = 0  # head position and length of each queue
+    pushed = 0  # rows [0, pushed) have entered the queues
     # near[i]: a demand-torque step > step_nm within k samples before or after i
     flag = np.zeros(n + 1, np.int64)
     for i in range(k, n):
@@ -217,7 +225,24 @@ def _row_pass(d: np.ndarray, starts: np.ndarray, stops: np.ndarray, lower: np.nd
                 dist += v
             e = v - d[i, COL_DEMAND_SPEED_KMH]
             e2 += e * e
-            if lower[i] <= v <= upper[i]:
+            while pushed <= min(i + half, n - 1):  # the window's new rows enter at the back
+                x = d[pushed, COL_DEMAND_SPEED_KMH]
+                while n_hi > 0 and d[q_hi[(h_hi + n_hi - 1) % cap], COL_DEMAND_SPEED_KMH] <= x:
+                    n_hi -= 1
+                q_hi[(h_hi + n_hi) % cap] = pushed
+                n_hi += 1
+                while n_lo > 0 and d[q_lo[(h_lo + n_lo - 1) % cap], COL_DEMAND_SPEED_KMH] >= x:
+                    n_lo -= 1
+                q_lo[(h_lo + n_lo) % cap] = pushed
+                n_lo += 1
+                pushed += 1
+            while q_hi[h_hi] < i - half:  # rows that left the window leave at the front
+                h_hi, n_hi = (h_hi + 1) % cap, n_hi - 1
+            while q_lo[h_lo] < i - half:
+                h_lo, n_lo = (h_lo + 1) % cap, n_lo - 1
+            upper = d[q_hi[h_hi], COL_DEMAND_SPEED_KMH] + band_kmh
+            lower = max(d[q_lo[h_lo], COL_DEMAND_SPEED_KMH] - band_kmh, 0.0)
+            if lower <= v <= upper:
                 ins += 1.0
             te = abs(d[i, COL_MEAS_TORQUE_NM] - d[i, COL_DEMAND_TORQUE_NM])
             st = d[i, COL_STATUS_BITS]

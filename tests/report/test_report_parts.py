@@ -11,7 +11,7 @@ from report_synth import synthetic_record
 
 from edtest.checks.result import CheckResult
 from edtest.metrics import Metric
-from edtest.metrics.tracking import tracking_error
+from edtest.metrics.tracking import tolerance_band, tracking_error
 from edtest.report.cyclestats import cycle_stats
 from edtest.report.decimate import (
     band_buckets, busiest_window, coarsen_envelope, envelope_indices, minmax_envelope,
@@ -115,6 +115,20 @@ def test_run_speed_rms_from_the_cycle_pass_is_the_whole_run_rms() -> None:
     rec = synthetic_record(3, 0.1)
     expected = tracking_error(rec.data[:, COL_MEAS_SPEED_KMH], rec.data[:, COL_DEMAND_SPEED_KMH])
     assert cycle_stats(rec).run_speed_rms_kmh == pytest.approx(expected.rms, rel=1e-12)
+
+
+def test_cycle_band_share_is_the_metrics_tolerance_band() -> None:
+    """The per-cycle pass builds the band on the fly: the same samples inside as
+    edtest.metrics.tracking.tolerance_band over the whole record gives."""
+    rec = synthetic_record(3, 0.05, noise_kmh=1.5, seed=4)  # samples leave the band
+    d = rec.data
+    lower, upper = tolerance_band(np.ascontiguousarray(d[:, COL_DEMAND_SPEED_KMH]), rec.dt_s,
+                                  2.0, 1.0)
+    inside = (lower <= d[:, COL_MEAS_SPEED_KMH]) & (d[:, COL_MEAS_SPEED_KMH] <= upper)
+    st = cycle_stats(rec)
+    expected = [inside[a:b].mean() * 100.0 for a, b in zip(st.start, st.stop, strict=True)]
+    assert 0.0 < min(expected) < 100.0
+    np.testing.assert_allclose(st.band_share_pct, expected, rtol=1e-12)
 
 
 def test_band_buckets_never_narrow_the_band() -> None:
