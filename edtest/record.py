@@ -15,6 +15,11 @@ import numpy as np
 
 from edtest.params import TestSetup
 from edtest.signals import CHANNEL_INDEX, CHANNEL_NAMES
+from edtest.table import ChannelFiles
+
+#: A record's rows: an array in memory, or the channel files of a run streamed to its folder
+#: (:mod:`edtest.table`, indexed like the array; read a channel at a time).
+RecordData = np.ndarray | ChannelFiles
 
 
 class StopCode(enum.IntEnum):
@@ -112,7 +117,9 @@ class RunRecord:
     setup
         The :class:`~edtest.params.TestSetup` that was run.
     data
-        float array [n_steps, N_CHANNELS], columns as :data:`edtest.signals.CHANNELS`.
+        float array [n_steps, N_CHANNELS], columns as :data:`edtest.signals.CHANNELS`, or the
+        :class:`~edtest.table.ChannelFiles` of a streamed run (index it the same way, a channel
+        at a time: ``data[:, c]``, ``record[name]``).
     dt_s
         Control step, s.
     stop
@@ -130,7 +137,7 @@ class RunRecord:
     """
 
     setup: TestSetup
-    data: np.ndarray
+    data: RecordData
     dt_s: float
     stop: StopReason
     cycles_completed: int

@@ -23,7 +23,15 @@ import numpy as np
 from edtest.errors import EdtestError, InputError
 from edtest.record import STOP_TEXT, RunRecord, StopCode, StopReason
 from edtest.run import journal as jr
-from edtest.run.stream import FLUSH_S, SEGMENT_GLOB, RunStream, StreamOptions, read_recording
+from edtest.run.stream import (
+    FLUSH_S,
+    SEGMENT_GLOB,
+    RunStream,
+    StreamOptions,
+    stream_dtypes,
+    unpack_recording,
+)
+from edtest.table import ChannelFiles, ChannelWriter
 
 
 def _utc(unix_s: float) -> str:
@@ -73,16 +81,18 @@ def finished(folder: Path, record: RunRecord) -> None:
             path.unlink()
 
 
-def _read_parquet(path: Path) -> np.ndarray:
+def _read_parquet(path: Path, full_precision: bool) -> ChannelFiles:
+    """signals.parquet into channel files (:mod:`edtest.table`), one row group at a time."""
     import pyarrow.parquet as pq
 
     from edtest.signals import CHANNEL_NAMES
 
-    table = pq.read_table(path, columns=list(CHANNEL_NAMES))
-    data = np.empty((table.num_rows, len(CHANNEL_NAMES)), dtype=np.float64)
-    for i, name in enumerate(CHANNEL_NAMES):
-        data[:, i] = table.column(name).to_numpy()
-    return data
+    writer = ChannelWriter(path.parent, stream_dtypes(full_precision))
+    with pq.ParquetFile(path) as f:
+        for group in range(f.num_row_groups):
+            table = f.read_row_group(group, columns=list(CHANNEL_NAMES))
+            writer.append_columns([table.column(name).to_numpy() for name in CHANNEL_NAMES])
+    return writer.finish()
 
 
 def _start_entry(folder: Path, entries: list[dict[str, Any]]) -> dict[str, Any]:
@@ -121,10 +131,12 @@ def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
     setup = plan.to_setup(head.get("system"))
     dt = float(head["dt_s"])
     segments = list(folder.glob(SEGMENT_GLOB))
+    data: ChannelFiles
     if segments:
-        data, whole = read_recording(folder, entries)
+        data, whole = unpack_recording(folder, entries)
     elif (folder / "signals.parquet").is_file():
-        data, whole = _read_parquet(folder / "signals.parquet"), True
+        data = _read_parquet(folder / "signals.parquet", bool(head.get("full_precision", False)))
+        whole = True
     else:
         raise InputError(f"{folder}: no recording (neither {SEGMENT_GLOB} nor signals.parquet)")
     meta_entry = jr.last(entries, "meta")
@@ -236,7 +248,8 @@ def resume_folder(folder: Path, *, bench_spec: str | None = None, pdf: bool = Tr
     meta = dict(meta_entry["meta"]) if meta_entry else plan.meta(system)
     rows_total = max(int(entries[-1].get("rows", 0)), max(
         (int(e.get("rows", 0)) for e in entries), default=0))
-    recorded, _ = read_recording(folder, entries)
+    recorded = point.rows.n_rows if isinstance(point.rows, ChannelFiles) else len(point.rows)
+    recorded = max(recorded, unpack_recording(folder, entries)[0].n_rows)
     dt = float(head["dt_s"])
     stream = RunStream(folder, dt, first_row=point.rows.shape[0],
                        flush_s=float(head.get("flush_s", FLUSH_S)),
@@ -244,7 +257,7 @@ def resume_folder(folder: Path, *, bench_spec: str | None = None, pdf: bool = Tr
     stream.note({"kind": "resume", "from_cycle": point.next_cycle,
                  "from_time_s": float(point.cycle["time_s"]), "from_soc": float(point.cycle["soc"]),
                  "interrupted_unix": _last_write_unix(folder), "resumed_unix": time.time(),
-                 "discarded_s": max(recorded.shape[0], rows_total) * dt - point.rows.shape[0] * dt})
+                 "discarded_s": max(recorded, rows_total) * dt - point.rows.shape[0] * dt})
     run = PlanRun(plan, system, bench)
     setup = plan.to_setup(system)
     try:

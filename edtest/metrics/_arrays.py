@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 from edtest.record import RunRecord
+from edtest.table import ChannelFiles
 
 #: Records at least this long are gathered by the compiled kernel; shorter ones by numpy.
 _COMPILED_MIN_ROWS = 100_000
@@ -71,10 +72,17 @@ class Columns:
 
     def __init__(self, record: RunRecord, prefetch: list[int] | tuple[int, ...] = ()) -> None:
         self.record = record
-        self._cache: dict[int, np.ndarray] = gather(record.data, list(prefetch))
+        data = record.data
+        # a streamed run's channel files (edtest.table) read a channel when asked and keep the
+        # last few: nothing is gathered or kept here, so the metrics hold a few channels at once
+        self._files = data if isinstance(data, ChannelFiles) else None
+        self._cache: dict[int, np.ndarray] = {} if self._files is not None else \
+            gather(data, list(prefetch))  # type: ignore[arg-type]
 
     def __getitem__(self, col: int) -> np.ndarray:
         """Channel ``col`` as a contiguous float64 array (do not modify it)."""
+        if self._files is not None:
+            return self._files.column(col)
         if col not in self._cache:
             self._cache[col] = np.ascontiguousarray(self.record.data[:, col], dtype=np.float64)
         return self._cache[col]

@@ -121,7 +121,7 @@ _SUMS = ("count", "out_j", "in_j", "dist_m", "err2", "inside", "terr_max", "terr
 
 def cycle_stats(record: RunRecord) -> CycleStats:
     """The per-cycle figures of ``record``: one compiled pass over the full-rate rows."""
-    d, dt = record.data, record.dt_s
+    d, dt = np.asarray(record.data), record.dt_s  # TODO(mem): channel-wise
     index, starts, stops = cycle_bounds(d[:, COL_CYCLE_INDEX])
     dem = np.ascontiguousarray(d[:, COL_DEMAND_SPEED_KMH])
     lower, upper = tolerance_band(dem, dt, BAND_KMH, BAND_S)

@@ -99,9 +99,9 @@ class RunPlots:
         self.windows = self._zoom_windows()
         self.bucket_s = record.duration_s / DEFAULT_BUCKETS
         cols = list(self.WHOLE_RUN)
-        fine = envelope_indices(record.data, DEFAULT_BUCKETS * self.FINE, cols)  # one pass
+        fine = envelope_indices(np.asarray(record.data), DEFAULT_BUCKETS * self.FINE, cols)  # one pass
         self.fine_idx = {c: fine[:, k] for k, c in enumerate(cols)}
-        idx = coarsen_envelope(record.data, fine, cols, self.FINE)
+        idx = coarsen_envelope(np.asarray(record.data), fine, cols, self.FINE)
         self._idx = {c: idx[:, k] for k, c in enumerate(cols)}
 
     # -- helpers -------------------------------------------------------------------------------

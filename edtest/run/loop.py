@@ -48,6 +48,9 @@ class LoopSink(Protocol):
     def cycle_end(self, next_cycle: int, control: ControlSystem) -> None:
         """A cycle was driven to its end; ``next_cycle`` is the index of the next one."""
 
+    def failure(self) -> str:
+        """"" while the rows reach the disk, else what went wrong (a full disk)."""
+
 
 def _alloc_rows(n_rows: int, *, populate_pages: bool = True) -> np.ndarray:
     """An uninitialised float64[n_rows, N_CHANNELS], column-major (Fortran order), its pages
@@ -104,16 +107,64 @@ class Recording:
         """Count ``n`` rows of the last reservation as recorded."""
         self.n += n
 
+    #: True: every recorded row is kept here (False: only the last chunk, see StreamedRecording).
+    kept = True
+
     def data(self) -> np.ndarray:
         """The recorded rows (a view)."""
         return self._data[: self.n]
+
+    def last(self, n: int) -> np.ndarray:
+        """The last ``n`` recorded rows (a view)."""
+        return self._data[self.n - n:self.n]
+
+
+class StreamedRecording(Recording):
+    """The rows of a run that streams to its folder: only the chunk being driven is in memory.
+
+    Each chunk is written into the same buffer (grown to the longest chunk) and handed to the
+    loop's sink, which copies it to the stream; ``n`` counts every row recorded. The run's
+    record is read back from its folder afterwards (:func:`edtest.run.stream.unpack_recording`),
+    so a 15-hour run costs the memory of one chunk (at most a cycle: 21 MB for CCBC), not 0.9 GB.
+    """
+
+    def __init__(self, chunk_rows: int, n_before: int = 0) -> None:
+        super().__init__(chunk_rows)  # before the first step (see initial_recording)
+        self.n = n_before
+        self._first = 0  # rows of the buffer recorded but not reserved again
+
+    @property
+    def capacity(self) -> int:
+        return self.n + int(self._data.shape[0]) - self._first
+
+    def ensure(self, capacity: int, *, populate_pages: bool = False) -> None:
+        """Nothing to grow: the buffer holds one chunk."""
+
+    def reserve(self, n: int) -> np.ndarray:
+        if n > self._data.shape[0]:
+            self._data = _alloc_rows(n, populate_pages=False)
+        self._first = 0
+        return self._data[:n]
+
+    def commit(self, n: int) -> None:
+        self.n += n
+        self._first += n
+
+    kept = False
+
+    def data(self) -> np.ndarray:
+        """The last chunk's rows only (the others are in the stream)."""
+        return self._data[: self._first]
+
+    def last(self, n: int) -> np.ndarray:
+        return self._data[self._first - n:self._first]
 
 
 @dataclass
 class LoopResult:
     """What the loop hands back to the runner."""
 
-    data: np.ndarray
+    data: np.ndarray | None  # None: the rows went to the stream only (StreamedRecording)
     stop: StopReason
     cycles_completed: int
     wall_s: float
@@ -247,6 +298,12 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
                 if sink is not None:
                     sink.rows(out[:steps])
                     streamed = rec.n
+                    failure = "" if rec.kept else sink.failure()
+                    if failure and code == 0:  # the rows are nowhere else: stop, safely
+                        code = int(StopCode.ERROR)
+                        message = (f"{STOP_TEXT[StopCode.ERROR]}: the recording to disk failed "
+                                   f"({failure}) at t = {control.time_s:.2f} s; the rows up to "
+                                   "the failure are kept")
                 k0 += steps
                 wall_per_step = (time.perf_counter() - t_chunk) / max(steps, 1)
                 if wall_per_step * chunk < CHUNK_WALL_S:  # a fast bench: longer chunks
@@ -268,10 +325,12 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
                            populate_pages=faster_than_real_time)
     except KeyboardInterrupt as interrupt:
         code = int(StopCode.INTERRUPTED)
-        rec.n = min(n0 + control.step - step0, rec.capacity)  # every row written counted a step
+        written = min(n0 + control.step - step0, rec.capacity)  # every row written counted a step
+        if written > rec.n:
+            rec.commit(written - rec.n)
         message = _interrupted(interrupt, max(control.step - 1, 0) * dt)
         if sink is not None and rec.n > streamed:
-            sink.rows(rec.data()[streamed:])
+            sink.rows(rec.last(rec.n - streamed))
     stop_time = max(control.step - 1, 0) * dt
     if int(control.state[CS.STOP_CODE]) == code and code != 0 and not message:
         message = stop_message(code, stop_value, stop_limit, stop_time)
@@ -279,4 +338,5 @@ def drive_cycles(bench: Bench, control: ControlSystem, cycle_block: np.ndarray, 
         message = f"{STOP_TEXT[StopCode(code)]} at t = {stop_time:.2f} s"
     stop = StopReason(StopCode(code), message, stop_time, cycle)
     completed = cycle + 1 if k0 >= n_cycle else cycle
-    return LoopResult(rec.data(), stop, completed, time.perf_counter() - t0)
+    return LoopResult(rec.data() if rec.kept else None, stop, completed,
+                      time.perf_counter() - t0)

@@ -18,8 +18,9 @@ import numpy as np
 from edtest.bench.base import Bench
 from edtest.control.system import ControlSystem
 from edtest.errors import EdtestError
+from edtest.record import RecordData
 from edtest.run import journal as jr
-from edtest.run.stream import RunStream, read_recording
+from edtest.run.stream import RunStream, unpack_recording
 
 
 class StreamSink:
@@ -31,6 +32,11 @@ class StreamSink:
     def rows(self, rows: np.ndarray) -> None:
         """Queue the rows (copied) for the writer."""
         self.stream.rows(rows)
+
+    def failure(self) -> str:
+        """"" while the writer is well, else its error (the run then stops)."""
+        error = self.stream.error
+        return "" if error is None else f"{type(error).__name__}: {error}"
 
     def cycle_end(self, next_cycle: int, control: ControlSystem) -> None:
         """Journal the state at a cycle's end (taken now, written once the rows are on disk)."""
@@ -48,14 +54,14 @@ class ResumePoint:
     Attributes
     ----------
     rows
-        Recorded rows up to that point, float64[n, N_CHANNELS].
+        Recorded rows up to that point, [n, N_CHANNELS] (the folder's channel files).
     cycle
         The ``cycle`` journal entry (see :mod:`edtest.run.journal`).
     torque_step
         The torque-step test's arrays of the first session, if it ran one.
     """
 
-    rows: np.ndarray
+    rows: RecordData
     cycle: dict[str, Any]
     torque_step: dict[str, Any] | None = None
     extras: dict[str, Any] = field(default_factory=dict)
@@ -90,7 +96,7 @@ def resume_point(folder: Path, entries: list[dict[str, Any]] | None = None) -> R
     if cycle is None:
         raise EdtestError(f"{folder}: no cycle was driven to its end: nothing to resume from "
                           "(run the plan again)")
-    rows, _ = read_recording(folder, entries)
+    rows, _ = unpack_recording(folder, entries)
     n = int(cycle["rows"])
     if rows.shape[0] < n:
         raise EdtestError(f"{folder}: the recording holds {rows.shape[0]} rows, the journal "
@@ -98,4 +104,4 @@ def resume_point(folder: Path, entries: list[dict[str, Any]] | None = None) -> R
     ts = jr.last(entries, "torque_step")
     torque = None if ts is None else {k: (np.asarray(v) if isinstance(v, list) else v)
                                       for k, v in ts["extras"].items()}
-    return ResumePoint(rows[:n], cycle, torque)
+    return ResumePoint(rows.head(n), cycle, torque)

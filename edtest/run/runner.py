@@ -37,12 +37,13 @@ from edtest.control.preview import (
 from edtest.control.system import ControlSystem, make_control
 from edtest.cycles import load_cycle
 from edtest.params import Termination, TestSetup
-from edtest.record import RunRecord, StopCode, StopReason
+from edtest.record import RecordData, RunRecord, StopCode, StopReason
 from edtest.run.block import run_phase
-from edtest.run.loop import Progress, drive_cycles, initial_recording
+from edtest.run.loop import Progress, Recording, StreamedRecording, drive_cycles, initial_recording
 from edtest.run.recorder import ResumePoint, StreamSink
-from edtest.run.stream import RunStream
+from edtest.run.stream import RunStream, unpack_recording
 from edtest.signals import COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM, COL_TIME_S, N_CHANNELS
+from edtest.table import ChannelFiles
 from edtest.vectors import MEAS_TORQUE_NM
 from edtest.vehicle import compute_demand, vehicle_speed_kmh
 
@@ -223,11 +224,18 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
         early_phase = "torque_step"
         if stream is not None:
             stream.note({"kind": "torque_step", "extras": extras["torque_step"]})
+    data: RecordData | None
     if stop_early is None:
-        recording = initial_recording(block.shape[0], setup.termination)  # before the first step
-        if resume is not None:
+        # allocated before the first step; a streamed run keeps only the chunk being driven
+        recording: Recording
+        if stream is not None:
+            recording = StreamedRecording(block.shape[0],
+                                          0 if resume is None else resume.rows.shape[0])
+        else:
+            recording = initial_recording(block.shape[0], setup.termination)
+        if resume is not None and stream is None:
             recording.ensure(resume.rows.shape[0] + block.shape[0], populate_pages=True)
-            recording.reserve(resume.rows.shape[0])[:] = resume.rows
+            recording.reserve(resume.rows.shape[0])[:] = np.asarray(resume.rows)
             recording.commit(resume.rows.shape[0])
         restored = resume is not None and resume.restore(control, bench)
         if not restored and meas_after_step is None:
@@ -255,8 +263,23 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
                      "time_s": stop.time_s, "cycle_index": stop.cycle_index,
                      "cycles_completed": done, "wall_s": wall})
     record_meta["wall_s"] = wall
+    if data is None:  # streamed: the record reads its channels back from the run folder
+        assert stream is not None
+        data, extras = _streamed_rows(stream, extras)
     return RunRecord(setup=setup, data=data, dt_s=setup.control.dt_s, stop=stop,
                      cycles_completed=done, meta=record_meta, extras=extras)
+
+
+def _streamed_rows(stream: RunStream, extras: dict[str, Any]) -> tuple[ChannelFiles, dict[str, Any]]:
+    """The rows of a streamed run, read back from its folder once the stream is closed (a failed
+    writer is named in the extras as ``stream_error``: the rows it wrote are kept)."""
+    try:
+        stream.close()
+    except Exception as error:  # noqa: BLE001 - reported with the record, never hidden
+        extras["stream_error"] = (f"the streamed recording of {stream.folder} failed: "
+                                  f"{type(error).__name__}: {error}")
+    data, _ = unpack_recording(stream.folder)
+    return data, extras
 
 
 def summary(record: RunRecord) -> dict[str, float]:

@@ -26,6 +26,7 @@ from __future__ import annotations
 import os
 import queue
 import threading
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,7 @@ import numpy as np
 
 from edtest.run import journal as jr
 from edtest.signals import CHANNELS, N_CHANNELS
+from edtest.table import ChannelFiles, ChannelWriter
 
 #: Default flush and fsync interval, s of bench time.
 FLUSH_S = 5.0
@@ -188,13 +190,11 @@ def _sync(f: Any) -> None:
     os.fsync(f.fileno())
 
 
-def read_segment(path: Path) -> tuple[np.ndarray, bool]:
-    """The rows of one segment as float64[n, N_CHANNELS], and whether it was read to its end
-    (False: cut off mid-batch, e.g. by a SIGKILL; the whole batches before the cut are kept)."""
+def _segment_batches(path: Path) -> Iterator[Any]:
+    """The record batches of one segment, in order; stops at a batch cut off mid-write (a
+    SIGKILL) and then raises :class:`_CutOff` after the whole batches before it."""
     import pyarrow as pa
 
-    parts: list[np.ndarray] = []
-    complete = True
     try:
         with pa.OSFile(str(path), "rb") as f:
             reader = pa.ipc.open_stream(f)
@@ -202,15 +202,36 @@ def read_segment(path: Path) -> tuple[np.ndarray, bool]:
                 try:
                     batch = reader.read_next_batch()
                 except StopIteration:
-                    break
-                block = np.empty((batch.num_rows, N_CHANNELS), dtype=np.float64)
-                for i in range(N_CHANNELS):
-                    block[:, i] = batch.column(i).to_numpy()
-                parts.append(block)
-    except (pa.ArrowInvalid, OSError, EOFError):
+                    return
+                yield batch
+    except (pa.ArrowInvalid, OSError, EOFError) as error:
+        raise _CutOff from error
+
+
+class _CutOff(Exception):
+    """A segment ends inside a batch."""
+
+
+def read_segment(path: Path) -> tuple[np.ndarray, bool]:
+    """The rows of one segment as float64[n, N_CHANNELS], and whether it was read to its end
+    (False: cut off mid-batch, e.g. by a SIGKILL; the whole batches before the cut are kept)."""
+    parts: list[np.ndarray] = []
+    complete = True
+    try:
+        for batch in _segment_batches(path):
+            block = np.empty((batch.num_rows, N_CHANNELS), dtype=np.float64)
+            for i in range(N_CHANNELS):
+                block[:, i] = batch.column(i).to_numpy()
+            parts.append(block)
+    except _CutOff:
         complete = False
     data = np.concatenate(parts) if parts else np.zeros((0, N_CHANNELS), dtype=np.float64)
     return data, complete
+
+
+def _segments(folder: Path, entries: list[dict[str, Any]] | None) -> list[dict[str, Any]]:
+    entries = jr.read_journal(folder) if entries is None else entries
+    return [e for e in entries if e.get("kind") == "segment"]
 
 
 def read_recording(folder: Path, entries: list[dict[str, Any]] | None = None
@@ -221,12 +242,9 @@ def read_recording(folder: Path, entries: list[dict[str, Any]] | None = None
     earlier segment from there on (driven after the last completed cycle, then discarded) are
     dropped.
     """
-    entries = jr.read_journal(folder) if entries is None else entries
     data = np.zeros((0, N_CHANNELS), dtype=np.float64)
     complete = True
-    for entry in entries:
-        if entry.get("kind") != "segment":
-            continue
+    for entry in _segments(folder, entries):
         path = Path(folder) / entry["file"]
         if not path.is_file():
             complete = False
@@ -235,3 +253,25 @@ def read_recording(folder: Path, entries: list[dict[str, Any]] | None = None
         complete = complete and whole
         data = np.concatenate([data[: int(entry["first_row"])], rows])
     return data, complete
+
+
+def unpack_recording(folder: Path, entries: list[dict[str, Any]] | None = None
+                     ) -> tuple[ChannelFiles, bool]:
+    """:func:`read_recording` into one file per channel (:mod:`edtest.table`), a batch at a time:
+    the rows never sit in memory together. Returns the channels and whether all read whole."""
+    segments = _segments(folder, entries)
+    full = bool(segments and segments[0].get("full_precision", False))
+    writer = ChannelWriter(Path(folder), stream_dtypes(full))
+    complete = True
+    for entry in segments:
+        path = Path(folder) / entry["file"]
+        if not path.is_file():
+            complete = False
+            continue
+        writer.truncate(int(entry["first_row"]))
+        try:
+            for batch in _segment_batches(path):
+                writer.append_columns([batch.column(i).to_numpy() for i in range(N_CHANNELS)])
+        except _CutOff:
+            complete = False
+    return writer.finish(), complete

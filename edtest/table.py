@@ -1,0 +1,181 @@
+"""A run's recorded channels on disk, one raw file per channel, read a channel at a time.
+
+A depletion run records millions of rows (the CCBC bus: 5.5 M steps x 20 channels, 0.88 GB of
+float64). A run that streams to its folder does not keep them in memory: after the run the
+streamed recording (:mod:`edtest.run.stream`) is unpacked into one raw file per channel
+(:class:`ChannelWriter`), and the run record's ``data`` is a :class:`ChannelFiles` that reads a
+channel when asked (44 MB of float64 for the CCBC run, about 20 ms from the page cache). Every
+reader of a record (metrics, checks, figures, data files) takes channels one at a time, so the
+memory a report needs is a few channels, not the run.
+
+The files are anonymous temporary files in the run folder (unlinked when created: nothing is
+left behind by a crash, and the disk space returns when the record is dropped). Each channel is
+stored in the type the run folder stores it in (float32 for the sensors' channels, float64 for
+the time base; :func:`edtest.run.stream.stream_dtypes`) and read back as float64, so the metrics
+of a run equal, bit for bit, those ``edtest report RUN_DIR`` computes from its folder.
+
+``ChannelFiles`` indexes like the float64 [n_rows, N_CHANNELS] array it stands for:
+``data[:, c]`` (a channel), ``data[rows, c]``, ``data[-1, c]``, ``data[a:b]`` (a block of rows,
+every channel), ``data.shape``; ``numpy.asarray(data)`` gives the whole array (avoid it).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections import OrderedDict
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from edtest.signals import N_CHANNELS
+
+#: Channels read as float64 kept for re-use (each 44 MB for the CCBC run): the metrics read a
+#: few channels several times in a row.
+CACHED_CHANNELS = 3
+
+
+def _pread_into(fd: int, buf: np.ndarray, offset: int) -> None:
+    """Fill ``buf`` from the file at byte ``offset`` (a short read is continued)."""
+    view = buf.data.cast("B")
+    done = 0
+    while done < view.nbytes:
+        got = os.preadv(fd, [view[done:]], offset + done)
+        if got <= 0:
+            raise OSError(f"channel file ends {view.nbytes - done} bytes early")
+        done += got
+
+
+class ChannelWriter:
+    """Appends rows to one anonymous file per channel; :meth:`finish` gives the reader.
+
+    Parameters
+    ----------
+    directory
+        Where the temporary files go (the run folder: the same disk as the recording).
+    dtypes
+        Storage type of each channel (N_CHANNELS entries).
+    """
+
+    def __init__(self, directory: Path, dtypes: list[np.dtype]) -> None:
+        if len(dtypes) != N_CHANNELS:
+            raise ValueError(f"{len(dtypes)} storage types for {N_CHANNELS} channels")
+        self.dtypes = [np.dtype(d) for d in dtypes]
+        self._files: list[IO[bytes]] = [tempfile.TemporaryFile(dir=directory, prefix=".edtest-ch-")
+                                        for _ in dtypes]
+        self.n_rows = 0
+
+    def append_columns(self, columns: list[np.ndarray]) -> None:
+        """Append one block given as a column per channel (equal lengths)."""
+        n = len(columns[0]) if columns else 0
+        for f, col, dt in zip(self._files, columns, self.dtypes, strict=True):
+            f.write(np.ascontiguousarray(col, dtype=dt).tobytes())
+        self.n_rows += n
+
+    def truncate(self, n_rows: int) -> None:
+        """Keep the first ``n_rows`` rows (a resumed run drops what followed its last cycle)."""
+        n_rows = min(n_rows, self.n_rows)
+        for f, dt in zip(self._files, self.dtypes, strict=True):
+            f.flush()
+            f.truncate(n_rows * dt.itemsize)
+            f.seek(0, os.SEEK_END)
+        self.n_rows = n_rows
+
+    def finish(self) -> ChannelFiles:
+        """The reader of everything appended (the writer must not be used after)."""
+        for f in self._files:
+            f.flush()
+        return ChannelFiles(self._files, self.dtypes, self.n_rows)
+
+
+class ChannelFiles:
+    """The recorded channels of a run, one raw file per channel, read on demand as float64.
+
+    Build one with :class:`ChannelWriter`. See the module docstring for the indexing.
+    """
+
+    ndim = 2
+    dtype = np.dtype(np.float64)
+
+    def __init__(self, files: list[IO[bytes]], dtypes: list[np.dtype], n_rows: int) -> None:
+        self._files, self.dtypes, self.n_rows = files, dtypes, n_rows
+        self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, channels), as the array it stands for."""
+        return (self.n_rows, N_CHANNELS)
+
+    def __len__(self) -> int:
+        return self.n_rows
+
+    def _read(self, col: int, start: int, stop: int) -> np.ndarray:
+        dt = self.dtypes[col]
+        raw = np.empty(max(stop - start, 0), dtype=dt)
+        if raw.size:
+            _pread_into(self._files[col].fileno(), raw, start * dt.itemsize)
+        return raw
+
+    def column(self, col: int) -> np.ndarray:
+        """Channel ``col`` (:data:`edtest.signals.COL_*`) as float64 [n_rows] (do not modify it)."""
+        col = range(N_CHANNELS)[col]
+        hit = self._cache.get(col)
+        if hit is not None:
+            self._cache.move_to_end(col)
+            return hit
+        out = self._read(col, 0, self.n_rows).astype(np.float64, copy=False)
+        out.flags.writeable = False
+        self._cache[col] = out
+        while len(self._cache) > CACHED_CHANNELS:
+            self._cache.popitem(last=False)
+        return out
+
+    def rows(self, start: int, stop: int) -> np.ndarray:
+        """Rows ``start:stop`` of every channel, float64 [rows, N_CHANNELS] (a new array)."""
+        start, stop, _ = slice(start, stop).indices(self.n_rows)
+        out = np.empty((max(stop - start, 0), N_CHANNELS), dtype=np.float64)
+        for c in range(N_CHANNELS):
+            out[:, c] = self._read(c, start, max(stop, start))
+        return out
+
+    def __getitem__(self, key: Any) -> np.ndarray:
+        if isinstance(key, tuple):
+            rows, col = key
+            if isinstance(col, (int, np.integer)):
+                if isinstance(rows, (int, np.integer)):
+                    i = range(self.n_rows)[rows]
+                    return self._read(int(col), i, i + 1).astype(np.float64)[0]
+                if isinstance(rows, slice) and rows != slice(None):
+                    start, stop, step = rows.indices(self.n_rows)
+                    if step == 1:
+                        return self._read(range(N_CHANNELS)[col], start, max(stop, start)
+                                          ).astype(np.float64)
+                return self.column(int(col))[rows]
+            return self[rows][:, col] if not isinstance(rows, (int, np.integer)) else \
+                self[rows][col]
+        if isinstance(key, slice):
+            start, stop, step = key.indices(self.n_rows)
+            block = self.rows(start, stop) if step == 1 else np.asarray(self)[key]
+            return block
+        if isinstance(key, (int, np.integer)):
+            i = range(self.n_rows)[key]
+            return self.rows(i, i + 1)[0]
+        return np.asarray(self)[key]
+
+    def head(self, n_rows: int) -> ChannelFiles:
+        """The first ``n_rows`` rows (the same files, read no further)."""
+        return ChannelFiles(self._files, self.dtypes, min(n_rows, self.n_rows))
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        """The whole [n_rows, N_CHANNELS] float64 array (every channel in memory)."""
+        out = np.empty((self.n_rows, N_CHANNELS), dtype=np.float64, order="F")
+        for c in range(N_CHANNELS):
+            out[:, c] = self._read(c, 0, self.n_rows)
+        return out if dtype is None else out.astype(dtype)
+
+    def close(self) -> None:
+        """Close the files (their space returns to the disk); the reader is unusable after."""
+        for f in self._files:
+            f.close()
+        self._cache.clear()
