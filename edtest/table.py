@@ -33,7 +33,7 @@ from edtest.signals import N_CHANNELS
 
 #: Channels read as float64 kept for re-use (each 44 MB for the CCBC run): the metrics read a
 #: few channels several times in a row.
-CACHED_CHANNELS = 3
+CACHED_CHANNELS = 1
 
 
 def _pread_into(fd: int, buf: np.ndarray, offset: int) -> None:

@@ -90,18 +90,25 @@ def fulfilment(demand_torque_nm: np.ndarray, demand_speed_rpm: np.ndarray,
     if n == 0:
         nan = math.nan
         return Fulfilment(nan, nan, nan, nan, nan, nan, nan, "no samples recorded")
-    bits = status_bits.astype(np.int64)
+    bits = status_bits.astype(np.uint32)  # the bits are < 2^32 (edtest.vectors)
     torque_lim = (bits & STATUS_TORQUE_LIMITED) != 0
     source = (bits & (STATUS_CURRENT_LIMITED | STATUS_POWER_LIMITED)) != 0
+    del bits, status_bits  # the caller's temporaries go as soon as they are read
     source_lim = source & (demand_torque_nm > 0.0)
     refused = source & (demand_torque_nm < 0.0)
-    tol = np.maximum(tolerance_nm, tolerance_pct / PCT_PER_UNIT * np.abs(demand_torque_nm))
-    off = np.abs(meas_torque_nm - demand_torque_nm) > tol
+    # in place where it can be: a depletion run's channel is 44 MB, its flags 5.5 MB
+    tol = np.abs(demand_torque_nm) * (tolerance_pct / PCT_PER_UNIT)
+    np.maximum(tol, tolerance_nm, out=tol)
+    dev = np.abs(np.subtract(meas_torque_nm, demand_torque_nm))
+    off = dev > tol
+    del tol, dev, meas_torque_nm
     torque_lim &= off & ~refused  # a refused regen also trips the envelope bit: the source's
     source_lim &= off
     deviation = _long_runs(off & ~refused, int(round(window_s / dt_s)))
     bad = torque_lim | source_lim | deviation
-    power = np.abs(demand_torque_nm * demand_speed_rpm) / RPM_PER_RADPS
+    power = np.multiply(demand_torque_nm, demand_speed_rpm)
+    np.abs(power, out=power)
+    power /= RPM_PER_RADPS
     total = float(power.sum())
     return Fulfilment(
         unfulfilled_s=float(bad.sum()) * dt_s,

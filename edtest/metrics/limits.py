@@ -78,25 +78,28 @@ def peaks(record: RunRecord, columns: Columns | None = None) -> Peaks:
     """
     if record.n_steps == 0:
         return Peaks(*([math.nan] * 12))
-    current_a = column(record, COL_DC_CURRENT_A, columns)
-    voltage_v = column(record, COL_DC_VOLTAGE_V, columns)
-    power_w = column(record, COL_DC_POWER_W, columns)
-    speed_rpm = column(record, COL_MEAS_SPEED_RPM, columns)
-    torque_nm = column(record, COL_MEAS_TORQUE_NM, columns)
-    mech_w = torque_nm * rpm_to_radps(speed_rpm)
+    def lo_hi(col: int) -> tuple[float, float]:  # one channel in memory at a time
+        values = column(record, col, columns)
+        return float(values.min()), float(values.max())
+
+    (i_lo, i_hi), (u_lo, u_hi) = lo_hi(COL_DC_CURRENT_A), lo_hi(COL_DC_VOLTAGE_V)
+    (p_lo, p_hi), (n_lo, n_hi) = lo_hi(COL_DC_POWER_W), lo_hi(COL_MEAS_SPEED_RPM)
+    t_lo, t_hi = lo_hi(COL_MEAS_TORQUE_NM)
+    mech_w = rpm_to_radps(column(record, COL_MEAS_SPEED_RPM, columns))
+    mech_w *= column(record, COL_MEAS_TORQUE_NM, columns)
     return Peaks(
-        winding_temp_c=float(column(record, COL_WINDING_TEMP_C, columns).max()),
-        inverter_temp_c=float(column(record, COL_INVERTER_TEMP_C, columns).max()),
-        discharge_current_a=max(0.0, float(current_a.max())),
-        charge_current_a=max(0.0, -float(current_a.min())),
-        min_dc_voltage_v=float(voltage_v.min()),
-        max_dc_voltage_v=float(voltage_v.max()),
-        discharge_power_kw=max(0.0, float(power_w.max())) / W_PER_KW,
-        regen_power_kw=max(0.0, -float(power_w.min())) / W_PER_KW,
+        winding_temp_c=lo_hi(COL_WINDING_TEMP_C)[1],
+        inverter_temp_c=lo_hi(COL_INVERTER_TEMP_C)[1],
+        discharge_current_a=max(0.0, i_hi),
+        charge_current_a=max(0.0, -i_lo),
+        min_dc_voltage_v=u_lo,
+        max_dc_voltage_v=u_hi,
+        discharge_power_kw=max(0.0, p_hi) / W_PER_KW,
+        regen_power_kw=max(0.0, -p_lo) / W_PER_KW,
         mech_power_kw=max(0.0, float(mech_w.max())) / W_PER_KW,
-        max_speed_rpm=float(speed_rpm.max()),
-        max_torque_nm=float(torque_nm.max()),
-        min_torque_nm=float(torque_nm.min()),
+        max_speed_rpm=n_hi,
+        max_torque_nm=t_hi,
+        min_torque_nm=t_lo,
     )
 
 

@@ -84,10 +84,10 @@ def tracking_error(measured: np.ndarray, target: np.ndarray) -> TrackingError:
     """
     if measured.size == 0:
         return TrackingError(math.nan, math.nan, math.nan, 0)
-    err = measured - target
+    err = measured - target  # the one temporary: a depletion run's channel is 44 MB
     return TrackingError(
-        rms=float(np.sqrt(np.mean(err * err))),
-        max_abs=float(np.max(np.abs(err))),
+        rms=float(np.sqrt(np.dot(err, err) / err.size)),
+        max_abs=float(max(np.max(err), -np.min(err))),  # NaN propagates from both
         mean=float(np.mean(err)),
         n_samples=int(err.size),
     )
@@ -251,13 +251,17 @@ def band_following(
         return BandResult(math.nan, band_kmh, window_s, 0, empty, empty, empty, empty)
     # unclipped lower edge: the same judgement for speeds >= 0, noise below 0 is not an excursion
     lower, upper = tolerance_band(trace_kmh, dt_s, band_kmh, window_s, clip_at_zero=False)
-    beyond = np.maximum(measured_kmh - upper, lower - measured_kmh)  # > 0 outside
-    beyond = np.where(np.isfinite(beyond), beyond, np.inf)  # NaN is never inside the band
+    beyond = np.subtract(measured_kmh, upper, out=upper)  # in place: few full-length arrays
+    np.maximum(beyond, np.subtract(lower, measured_kmh, out=lower), out=beyond)  # > 0 outside
+    del lower
+    beyond[~np.isfinite(beyond)] = np.inf  # NaN is never inside the band
     outside = beyond > 0.0
     starts, stops = runs(outside)
     if starts.size:
         beyond_max = np.maximum.reduceat(beyond, starts)  # inside samples are <= 0
-        err = np.where(outside, np.abs(measured_kmh - trace_kmh), -np.inf)
+        del beyond
+        err = np.abs(np.subtract(measured_kmh, trace_kmh))
+        err[~outside] = -np.inf
         err_max = np.maximum.reduceat(err, starts)
     else:
         beyond_max = err_max = np.zeros(0)

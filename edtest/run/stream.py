@@ -274,4 +274,21 @@ def unpack_recording(folder: Path, entries: list[dict[str, Any]] | None = None
                 writer.append_columns([batch.column(i).to_numpy() for i in range(N_CHANNELS)])
         except _CutOff:
             complete = False
+    release_unused_memory()
     return writer.finish(), complete
+
+
+def release_unused_memory() -> None:
+    """Give the memory freed by a long run's stream back to the system: Arrow's pool and the C
+    heap keep freed blocks for re-use (about 100 MB after a CCBC depletion run) that the metrics
+    and the report would otherwise sit on top of."""
+    import ctypes
+    import ctypes.util
+
+    import pyarrow as pa
+
+    pa.default_memory_pool().release_unused()
+    libc = ctypes.util.find_library("c")
+    trim = getattr(ctypes.CDLL(libc), "malloc_trim", None) if libc else None
+    if trim is not None:  # glibc
+        trim(0)
