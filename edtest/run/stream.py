@@ -40,9 +40,10 @@ from edtest.table import ChannelFiles, ChannelWriter
 #: Default flush and fsync interval, s of bench time.
 FLUSH_S = 5.0
 
-#: Bytes of rows the writer may have queued before ``rows`` waits for it (64 MB: over an hour
-#: of a real-time bench's rows, a few cycles of the simulated bench's).
-MAX_PENDING_BYTES = 64 << 20
+#: Bytes of rows the writer may have queued before ``rows`` waits for it (16 MB: 17 minutes of
+#: a real-time bench's rows at 100 Hz, one cycle of the simulated bench's; 64 MB cost the
+#: simulated depletion run 60 MB more peak memory for no speed).
+MAX_PENDING_BYTES = 16 << 20
 
 #: Channels always stored in float64: the time base (float32 would round 50 000 s to 4 ms).
 FLOAT64_CHANNELS = ("time_s",)
