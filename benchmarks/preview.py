@@ -52,7 +52,7 @@ def one_cycle(base: TestSetup, mode: str, speed_latency_s: float, torque_latency
 
 def figures(base: TestSetup) -> dict[str, float]:
     with SimBench(base) as bench:
-        ident, stop = identify_latency(base, bench)
+        ident, stop, _ = identify_latency(base, bench)
     assert ident is not None, stop
     ls, lt = ident.speed.latency_s, ident.torque.latency_s
     rms_none = one_cycle(base, "none", ls, lt)
