@@ -29,6 +29,7 @@ from edtest.signals import (
     COL_STATUS_BITS,
     COL_WINDING_TEMP_C,
 )
+from edtest.table import ChannelFiles
 from edtest.vectors import (
     STATUS_CURRENT_LIMITED,
     STATUS_DYNO_LIMITED,
@@ -131,8 +132,10 @@ def cycle_stats(record: RunRecord) -> CycleStats:
     k = max(1, int(round(STEP_WINDOW_S / dt)))
     acc = np.zeros((starts.size, len(_SUMS)))
     run = np.full(6, np.nan)  # max error, its index, limited max, limited samples, steady max
-    if starts.size:
+    if starts.size and isinstance(d, np.ndarray):
         _row_pass(d, starts, stops, half, BAND_KMH, dt, k, STEP_NM, acc, run)
+    elif starts.size and isinstance(d, ChannelFiles):
+        _row_pass_in_blocks(d, starts, stops, half, dt, k, acc, run)
     a = {name: acc[:, j] for j, name in enumerate(_SUMS)}
     count = np.maximum(a["count"], 1.0)
     dist_km = a["dist_m"] / 1000.0
@@ -154,6 +157,44 @@ def cycle_stats(record: RunRecord) -> CycleStats:
         run_speed_rms_kmh=(float(np.sqrt(a["err2"].sum() / a["count"].sum()))
                            if starts.size else float("nan")),
     )
+
+
+#: Rows of a streamed run's record (:mod:`edtest.table`) read per block of whole cycles: 42 MB.
+BLOCK_ROWS = 1 << 18
+
+
+def _row_pass_in_blocks(d: ChannelFiles, starts: np.ndarray, stops: np.ndarray, half: int,
+                        dt: float, k: int, acc: np.ndarray, run: np.ndarray) -> None:
+    """:func:`_row_pass` over blocks of whole cycles of a record on disk, with the same result.
+
+    Each block carries ``max(half, 3 k) + 1`` rows of context on both sides (clipped at the
+    record's ends, as the one pass clips its windows): the band's window and the torque-step
+    flags of every row in the block's cycles see exactly the rows they see in one pass. The
+    run's figures are combined in order (the first largest error wins, as in one pass).
+    """
+    ctx = max(half, 3 * k) + 1
+    n = d.shape[0]
+    best, best_i, lim_max, lim_n, steady_max = -1.0, -1.0, -np.inf, 0.0, -np.inf
+    c0 = 0
+    while c0 < starts.size:
+        c1 = c0 + 1
+        while c1 < starts.size and stops[c1] - starts[c0] <= BLOCK_ROWS:
+            c1 += 1
+        a, b = max(int(starts[c0]) - ctx, 0), min(int(stops[c1 - 1]) + ctx, n)
+        part = np.full(6, np.nan)
+        _row_pass(d.rows(a, b), starts[c0:c1] - a, stops[c0:c1] - a, half, BAND_KMH, dt, k,
+                  STEP_NM, acc[c0:c1], part)
+        if np.isfinite(part[1]) and part[0] > best:
+            best, best_i = float(part[0]), float(part[1]) + a
+        lim_max = np.fmax(lim_max, part[2])
+        lim_n += part[3]
+        steady_max = np.fmax(steady_max, part[4])
+        c0 = c1
+    if best_i >= 0:
+        run[0], run[1] = best, best_i
+    run[2] = lim_max if np.isfinite(lim_max) else np.nan
+    run[3] = lim_n
+    run[4] = steady_max if np.isfinite(steady_max) else np.nan
 
 
 #: A demand change larger than this within :data:`STEP_WINDOW_S` counts as a torque step, N·m.

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from edtest.record import RecordData
+
 #: Buckets across a full-width plot: 17 cm / 1200 = 0.14 mm per bucket, finer than the 0.8 pt
 #: (0.28 mm) line that draws it, so nothing visible is lost.
 DEFAULT_BUCKETS = 1200
@@ -45,7 +47,11 @@ def minmax_envelope(
     return t[idx], y[idx]
 
 
-def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS,
+#: Rows of a record on disk (:mod:`edtest.table`) read per block: 42 MB of float64.
+BLOCK_ROWS = 1 << 18
+
+
+def envelope_indices(data: RecordData, n_buckets: int = DEFAULT_BUCKETS,
                      columns: list[int] | None = None) -> np.ndarray:
     """Sample indices of the min/max envelope of every column of ``data`` at once.
 
@@ -53,7 +59,7 @@ def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS,
     ----------
     data
         Samples [n, k] (a run record's row-major array: read once, row by row, in one compiled
-        pass; no copy of the columns).
+        pass; no copy of the columns), or a streamed run's channel files (read in blocks).
     n_buckets
         Buckets per column.
     columns
@@ -74,7 +80,19 @@ def envelope_indices(data: np.ndarray, n_buckets: int = DEFAULT_BUCKETS,
     size = -(-n // n_buckets)  # ceil
     n_total = -(-n // size)  # whole buckets and the tail bucket
     out = np.empty((2 * n_total + 2, cols.size), np.int64)
-    _envelope_kernel(data, cols.astype(np.int64), size, out)
+    if isinstance(data, np.ndarray):
+        _envelope_kernel(data, cols.astype(np.int64), size, out)
+        return out
+    # a streamed run's record on disk (edtest.table): the same pass over blocks of whole buckets
+    step = max(1, BLOCK_ROWS // size) * size
+    out[0, :] = 0
+    for a in range(0, n, step):
+        block = data.rows(a, min(a + step, n))
+        part = np.empty((2 * (-(-block.shape[0] // size)) + 2, cols.size), np.int64)
+        _envelope_kernel(block, cols.astype(np.int64), size, part)
+        row = 1 + 2 * (a // size)
+        out[row:row + part.shape[0] - 2] = part[1:-1] + a
+    out[-1, :] = n - 1
     return out
 
 
@@ -193,7 +211,7 @@ def tolerance_band(
     return lower, upper
 
 
-def coarsen_envelope(data: np.ndarray, idx: np.ndarray, columns: list[int],
+def coarsen_envelope(data: RecordData, idx: np.ndarray, columns: list[int],
                      factor: int) -> np.ndarray:
     """The envelope of ``factor`` times fewer buckets, from a finer one (no second pass).
 
