@@ -117,6 +117,12 @@ class ChannelFiles:
             _pread_into(self._files[col].fileno(), raw, start * dt.itemsize)
         return raw
 
+    def raw(self, col: int, start: int, stop: int) -> np.ndarray:
+        """Rows ``start:stop`` of channel ``col`` in its stored type (float32 for most: what the
+        data files store; no float64 copy)."""
+        start, stop, _ = slice(start, stop).indices(self.n_rows)
+        return self._read(range(N_CHANNELS)[col], start, max(stop, start))
+
     def column(self, col: int) -> np.ndarray:
         """Channel ``col`` (:data:`edtest.signals.COL_*`) as float64 [n_rows] (do not modify it)."""
         col = range(N_CHANNELS)[col]

@@ -34,6 +34,7 @@ from edtest.record import RunRecord
 from edtest.report.identity import parse_utc
 from edtest.run.stream import stream_dtypes
 from edtest.signals import CHANNELS, COL_TIME_S
+from edtest.table import ChannelFiles
 
 #: Channels stored as unsigned integers when their values allow it.
 INTEGER_CHANNELS: dict[str, type] = {"cycle_index": np.uint32, "status_bits": np.uint32}
@@ -70,9 +71,13 @@ def stored_dtypes(record: RunRecord) -> list[np.dtype]:
 
 def column_chunks(record: RunRecord, dtypes: list[np.dtype]) -> Iterator[list[np.ndarray]]:
     """The record in row chunks, each as a list of contiguous per-channel arrays."""
-    n = record.n_steps
+    n, data = record.n_steps, record.data
     for start in range(0, max(n, 1), CHUNK_ROWS):
-        block = record.data[start:start + CHUNK_ROWS].T  # (channels, rows) view
+        if isinstance(data, ChannelFiles):  # a streamed run: each channel read in its own type
+            yield [data.raw(i, start, start + CHUNK_ROWS).astype(dt, copy=False)
+                   for i, dt in enumerate(dtypes)]
+            continue
+        block = data[start:start + CHUNK_ROWS].T  # (channels, rows) view
         yield [np.ascontiguousarray(block[i], dtype=dt) for i, dt in enumerate(dtypes)]
 
 
