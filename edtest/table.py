@@ -1,18 +1,20 @@
-"""A run's recorded channels on disk, one raw file per channel, read a channel at a time.
+"""A run's recorded channels on disk, in one file of column blocks, read a channel at a time.
 
 A depletion run records millions of rows (the CCBC bus: 5.5 M steps x 20 channels, 0.88 GB of
 float64). A run that streams to its folder does not keep them in memory: after the run the
-streamed recording (:mod:`edtest.run.stream`) is unpacked into one raw file per channel
-(:class:`ChannelWriter`), and the run record's ``data`` is a :class:`ChannelFiles` that reads a
-channel when asked (44 MB of float64 for the CCBC run, about 20 ms from the page cache). Every
+streamed recording (:mod:`edtest.run.stream`) is unpacked, batch by batch, into one file of
+column blocks (:class:`ChannelWriter`: per block, each channel's rows one after the other),
+and the run record's ``data`` is a :class:`ChannelFiles` that reads a channel when asked
+(44 MB of float64 for the CCBC run, about 20 ms from the page cache). Every
 reader of a record (metrics, checks, figures, data files) takes channels one at a time, so the
 memory a report needs is a few channels, not the run.
 
-The files are anonymous temporary files in the run folder (unlinked when created: nothing is
-left behind by a crash, and the disk space returns when the record is dropped). Each channel is
-stored in the type the run folder stores it in (float32 for the sensors' channels, float64 for
-the time base; :func:`edtest.run.stream.stream_dtypes`) and read back as float64, so the metrics
-of a run equal, bit for bit, those ``edtest report RUN_DIR`` computes from its folder.
+The file is an anonymous temporary file in the run folder (unlinked when created: nothing is
+left behind by a crash, the disk space returns when the record is dropped, and a record holds
+one file descriptor). Each channel is stored in the type the run folder stores it in (float32
+for the sensors' channels, float64 for the time base; :func:`edtest.run.stream.stream_dtypes`)
+and read back as float64, so the metrics of a run equal, bit for bit, those
+``edtest report RUN_DIR`` computes from its folder.
 
 ``ChannelFiles`` indexes like the float64 [n_rows, N_CHANNELS] array it stands for:
 ``data[:, c]`` (a channel), ``data[rows, c]``, ``data[-1, c]``, ``data[a:b]`` (a block of rows,
@@ -24,6 +26,7 @@ from __future__ import annotations
 import os
 import tempfile
 from collections import OrderedDict
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
@@ -47,13 +50,37 @@ def _pread_into(fd: int, buf: np.ndarray, offset: int) -> None:
         done += got
 
 
+@dataclass(frozen=True)
+class _Block:
+    """One appended block: at byte ``offset``, ``rows`` rows of each channel one after the
+    other (channel c at offset + rows * sum of the item sizes before c); ``used`` of them
+    count (fewer after a truncation)."""
+
+    offset: int
+    rows: int
+    used: int
+
+
+def _first_rows(blocks: list[_Block], n_rows: int) -> list[_Block]:
+    """The blocks that hold the first ``n_rows`` rows, the last one cut to what counts."""
+    kept, total = [], 0
+    for blk in blocks:
+        if total >= n_rows:
+            break
+        use = min(blk.used, n_rows - total)
+        kept.append(_Block(blk.offset, blk.rows, use))
+        total += use
+    return kept
+
+
 class ChannelWriter:
-    """Appends rows to one anonymous file per channel; :meth:`finish` gives the reader.
+    """Appends rows to one anonymous file, a block of columns at a time; :meth:`finish` gives
+    the reader.
 
     Parameters
     ----------
     directory
-        Where the temporary files go (the run folder: the same disk as the recording).
+        Where the temporary file goes (the run folder: the same disk as the recording).
     dtypes
         Storage type of each channel (N_CHANNELS entries).
     """
@@ -62,35 +89,36 @@ class ChannelWriter:
         if len(dtypes) != N_CHANNELS:
             raise ValueError(f"{len(dtypes)} storage types for {N_CHANNELS} channels")
         self.dtypes = [np.dtype(d) for d in dtypes]
-        self._files: list[IO[bytes]] = [tempfile.TemporaryFile(dir=directory, prefix=".edtest-ch-")
-                                        for _ in dtypes]
+        self._file: IO[bytes] = tempfile.TemporaryFile(dir=directory, prefix=".edtest-channels-")
+        self._blocks: list[_Block] = []
+        self._end = 0
         self.n_rows = 0
 
     def append_columns(self, columns: list[np.ndarray]) -> None:
         """Append one block given as a column per channel (equal lengths)."""
         n = len(columns[0]) if columns else 0
-        for f, col, dt in zip(self._files, columns, self.dtypes, strict=True):
-            f.write(np.ascontiguousarray(col, dtype=dt).tobytes())
+        if n == 0:
+            return
+        self._file.seek(self._end)
+        for col, dt in zip(columns, self.dtypes, strict=True):
+            self._file.write(np.ascontiguousarray(col, dtype=dt).tobytes())
+        self._blocks.append(_Block(self._end, n, n))
+        self._end = self._file.tell()
         self.n_rows += n
 
     def truncate(self, n_rows: int) -> None:
         """Keep the first ``n_rows`` rows (a resumed run drops what followed its last cycle)."""
-        n_rows = min(n_rows, self.n_rows)
-        for f, dt in zip(self._files, self.dtypes, strict=True):
-            f.flush()
-            f.truncate(n_rows * dt.itemsize)
-            f.seek(0, os.SEEK_END)
-        self.n_rows = n_rows
+        self._blocks = _first_rows(self._blocks, n_rows)
+        self.n_rows = sum(b.used for b in self._blocks)
 
     def finish(self) -> ChannelFiles:
         """The reader of everything appended (the writer must not be used after)."""
-        for f in self._files:
-            f.flush()
-        return ChannelFiles(self._files, self.dtypes, self.n_rows)
+        self._file.flush()
+        return ChannelFiles(self._file, self.dtypes, self._blocks)
 
 
 class ChannelFiles:
-    """The recorded channels of a run, one raw file per channel, read on demand as float64.
+    """The recorded channels of a run on disk (one anonymous file), read on demand as float64.
 
     Build one with :class:`ChannelWriter`. See the module docstring for the indexing.
     """
@@ -98,8 +126,11 @@ class ChannelFiles:
     ndim = 2
     dtype = np.dtype(np.float64)
 
-    def __init__(self, files: list[IO[bytes]], dtypes: list[np.dtype], n_rows: int) -> None:
-        self._files, self.dtypes, self.n_rows = files, dtypes, n_rows
+    def __init__(self, file: IO[bytes], dtypes: list[np.dtype], blocks: list[_Block]) -> None:
+        self._file, self.dtypes, self._blocks = file, dtypes, blocks
+        self._first = np.cumsum([0] + [b.used for b in blocks])  # first row of each block
+        self.n_rows = int(self._first[-1])
+        self._before = np.cumsum([0] + [d.itemsize for d in dtypes])  # bytes per row before c
         self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
 
     @property
@@ -112,10 +143,18 @@ class ChannelFiles:
 
     def _read(self, col: int, start: int, stop: int) -> np.ndarray:
         dt = self.dtypes[col]
-        raw = np.empty(max(stop - start, 0), dtype=dt)
-        if raw.size:
-            _pread_into(self._files[col].fileno(), raw, start * dt.itemsize)
-        return raw
+        out = np.empty(max(stop - start, 0), dtype=dt)
+        if not out.size:
+            return out
+        fd = self._file.fileno()
+        k = int(np.searchsorted(self._first, start, side="right")) - 1
+        while k < len(self._blocks) and self._first[k] < stop:
+            blk, first = self._blocks[k], int(self._first[k])
+            a, b = max(start, first), min(stop, first + blk.used)
+            channel_at = blk.offset + blk.rows * int(self._before[col])
+            _pread_into(fd, out[a - start:b - start], channel_at + (a - first) * dt.itemsize)
+            k += 1
+        return out
 
     def raw(self, col: int, start: int, stop: int) -> np.ndarray:
         """Rows ``start:stop`` of channel ``col`` in its stored type (float32 for most: what the
@@ -170,8 +209,8 @@ class ChannelFiles:
         return np.asarray(self)[key]
 
     def head(self, n_rows: int) -> ChannelFiles:
-        """The first ``n_rows`` rows (the same files, read no further)."""
-        return ChannelFiles(self._files, self.dtypes, min(n_rows, self.n_rows))
+        """The first ``n_rows`` rows (the same file, read no further)."""
+        return ChannelFiles(self._file, self.dtypes, _first_rows(self._blocks, n_rows))
 
     def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
         """The whole [n_rows, N_CHANNELS] float64 array (every channel in memory)."""
@@ -181,7 +220,6 @@ class ChannelFiles:
         return out if dtype is None else out.astype(dtype)
 
     def close(self) -> None:
-        """Close the files (their space returns to the disk); the reader is unusable after."""
-        for f in self._files:
-            f.close()
+        """Close the file (its space returns to the disk); the reader is unusable after."""
+        self._file.close()
         self._cache.clear()

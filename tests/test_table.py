@@ -82,4 +82,5 @@ def test_truncate_and_head_drop_rows(rows, tmp_path):
 def test_the_files_leave_nothing_in_the_folder(rows, tmp_path):
     f = files_of(rows, tmp_path)
     assert list(tmp_path.iterdir()) == []  # anonymous: a crash leaves no scratch behind
+    assert len({b.offset for b in f._blocks}) == 3  # one file, a block per append
     f.close()
