@@ -94,7 +94,7 @@ from edtest.metrics.energy import (
     range_to_threshold,
     soc_per_cycle,
 )
-from edtest.metrics.fulfilment import fulfilment
+from edtest.metrics.fulfilment import fulfilment_of
 from edtest.metrics.j2951 import j2951
 from edtest.metrics.limits import peaks
 from edtest.metrics.segments import weighted_consumption
@@ -210,10 +210,9 @@ def _energy(
     segment_weights: Mapping[str, float] | None,
 ) -> None:
     why, dt = _empty(record), record.dt_s
-    power_w, trace_kmh = cols[COL_DC_POWER_W], cols[COL_DEMAND_SPEED_KMH]
-    dc = dc_energy(power_w, dt)
+    dc = dc_energy(cols[COL_DC_POWER_W], dt)  # a channel at a time (a streamed run's record)
     dist = distance_km(cols[COL_MEAS_SPEED_KMH], dt)
-    trace_dist = distance_km(trace_kmh, dt)
+    trace_dist = distance_km(cols[COL_DEMAND_SPEED_KMH], dt)
     _put(m, "dc_energy_out_kwh", dc.out_kwh, "kWh",
          "DC energy out of the battery, integral of max(0, U*I)")
     _put(m, "dc_energy_in_kwh", dc.in_kwh, "kWh",
@@ -230,8 +229,8 @@ def _energy(
     _put(m, "regen_share_pct", dc.regen_share_pct, "%",
          "regenerated share: DC energy back in / out", why or "no DC energy went out")
     if segments is not None and segment_weights is not None:
-        wc = weighted_consumption(cols[COL_CYCLE_TIME_S], power_w, trace_kmh, dt, segments,
-                                  segment_weights)
+        wc = weighted_consumption(cols[COL_CYCLE_TIME_S], cols[COL_DC_POWER_W],
+                                  cols[COL_DEMAND_SPEED_KMH], dt, segments, segment_weights)
         parts = ", ".join(f"{s.weight:g} {s.name}" for s in wc.segments)
         _put(m, "weighted_consumption_kwh_per_100km", wc.value_kwh_per_100km, "kWh/100 km",
              f"segment-weighted consumption, DC side: sum of w_i * EC_i ({parts})", wc.reason)
@@ -308,8 +307,7 @@ def _dynamics(m: dict[str, Metric], record: RunRecord, cols: Columns) -> None:
 
 
 def _fulfilment(m: dict[str, Metric], record: RunRecord, cols: Columns) -> None:
-    f = fulfilment(cols[COL_DEMAND_TORQUE_NM], cols[COL_DEMAND_SPEED_RPM],
-                   cols[COL_MEAS_TORQUE_NM], cols[COL_STATUS_BITS], record.dt_s)
+    f = fulfilment_of(record)
     _put(m, "demand_unfulfilled_s", f.unfulfilled_s, "s",
          "time the EDS did not deliver the demanded torque (limits, lasting deviation)", f.reason)
     _put(m, "demand_unfulfilled_pct", f.unfulfilled_pct, "%",

@@ -65,8 +65,12 @@ def dc_energy(dc_power_w: np.ndarray, dt_s: float) -> DcEnergy:
     -------
     DcEnergy
     """
-    out_j = integrate(np.maximum(dc_power_w, 0.0), dt_s)
-    in_j = integrate(np.maximum(-dc_power_w, 0.0), dt_s)
+    if math.isnan(float(np.sum(dc_power_w))):  # a NaN sample (or +inf and -inf): no figure
+        return DcEnergy(math.nan, math.nan)
+    # sums over the positive and the negative samples: no full-length temporaries (44 MB each
+    # for a depletion run), only their masks
+    out_j = float(np.sum(dc_power_w, where=dc_power_w > 0.0)) * dt_s
+    in_j = -float(np.sum(dc_power_w, where=dc_power_w < 0.0)) * dt_s
     return DcEnergy(out_j / J_PER_KWH, in_j / J_PER_KWH)
 
 

@@ -24,11 +24,19 @@ mechanical energy (|T_demand omega_demand| dt) that fell in unfulfilled samples.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from edtest.constants import PCT_PER_UNIT, RPM_PER_RADPS
+from edtest.record import RunRecord
+from edtest.signals import (
+    COL_DEMAND_SPEED_RPM,
+    COL_DEMAND_TORQUE_NM,
+    COL_MEAS_TORQUE_NM,
+    COL_STATUS_BITS,
+)
 from edtest.vectors import (
     STATUS_CURRENT_LIMITED,
     STATUS_POWER_LIMITED,
@@ -81,41 +89,75 @@ def _long_runs(flag: np.ndarray, min_len: int) -> np.ndarray:
     return out
 
 
+#: Rows per block: the flags of the whole run are kept (1 byte a sample), the channels are read
+#: a block at a time (a streamed run's record is on disk, edtest.table).
+BLOCK_ROWS = 1 << 20
+
+#: read(a, b) -> (demand torque N*m, demand speed rpm, measured torque N*m, status bits) of rows
+#: a..b.
+BlockReader = Callable[[int, int], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+
+
 def fulfilment(demand_torque_nm: np.ndarray, demand_speed_rpm: np.ndarray,
                meas_torque_nm: np.ndarray, status_bits: np.ndarray, dt_s: float, *,
                tolerance_pct: float = TOLERANCE_PCT, tolerance_nm: float = TOLERANCE_NM,
                window_s: float = WINDOW_S) -> Fulfilment:
     """The demand-fulfilment figures of a record's columns (see the module docstring)."""
-    n = demand_torque_nm.size
+    def read(a: int, b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return demand_torque_nm[a:b], demand_speed_rpm[a:b], meas_torque_nm[a:b], status_bits[a:b]
+
+    return fulfilment_in_blocks(read, int(demand_torque_nm.size), dt_s,
+                                tolerance_pct=tolerance_pct, tolerance_nm=tolerance_nm,
+                                window_s=window_s)
+
+
+def fulfilment_in_blocks(read: BlockReader, n: int, dt_s: float, *,
+                         tolerance_pct: float = TOLERANCE_PCT, tolerance_nm: float = TOLERANCE_NM,
+                         window_s: float = WINDOW_S) -> Fulfilment:
+    """:func:`fulfilment` of ``n`` rows read ``BLOCK_ROWS`` at a time by ``read(a, b)``."""
     if n == 0:
         nan = math.nan
         return Fulfilment(nan, nan, nan, nan, nan, nan, nan, "no samples recorded")
-    bits = status_bits.astype(np.uint32)  # the bits are < 2^32 (edtest.vectors)
-    torque_lim = (bits & STATUS_TORQUE_LIMITED) != 0
-    source = (bits & (STATUS_CURRENT_LIMITED | STATUS_POWER_LIMITED)) != 0
-    del bits, status_bits  # the caller's temporaries go as soon as they are read
-    source_lim = source & (demand_torque_nm > 0.0)
-    refused = source & (demand_torque_nm < 0.0)
-    # in place where it can be: a depletion run's channel is 44 MB, its flags 5.5 MB
-    tol = np.abs(demand_torque_nm) * (tolerance_pct / PCT_PER_UNIT)
-    np.maximum(tol, tolerance_nm, out=tol)
-    dev = np.abs(np.subtract(meas_torque_nm, demand_torque_nm))
-    off = dev > tol
-    del tol, dev, meas_torque_nm
-    torque_lim &= off & ~refused  # a refused regen also trips the envelope bit: the source's
-    source_lim &= off
+    torque_lim, source_lim, refused, off = (np.empty(n, dtype=bool) for _ in range(4))
+    for a in range(0, n, BLOCK_ROWS):
+        b = min(a + BLOCK_ROWS, n)
+        demand, _, meas, status = read(a, b)
+        bits = status.astype(np.uint32)  # the bits are < 2^32 (edtest.vectors)
+        source = (bits & (STATUS_CURRENT_LIMITED | STATUS_POWER_LIMITED)) != 0
+        tol = np.maximum(tolerance_nm, tolerance_pct / PCT_PER_UNIT * np.abs(demand))
+        off[a:b] = np.abs(meas - demand) > tol
+        refused[a:b] = source & (demand < 0.0)
+        # a refused regen also trips the envelope bit: the source's
+        torque_lim[a:b] = ((bits & STATUS_TORQUE_LIMITED) != 0) & off[a:b] & ~refused[a:b]
+        source_lim[a:b] = source & (demand > 0.0) & off[a:b]
     deviation = _long_runs(off & ~refused, int(round(window_s / dt_s)))
     bad = torque_lim | source_lim | deviation
-    power = np.multiply(demand_torque_nm, demand_speed_rpm)
-    np.abs(power, out=power)
-    power /= RPM_PER_RADPS
-    total = float(power.sum())
+    total = unmet = 0.0
+    for a in range(0, n, BLOCK_ROWS):
+        b = min(a + BLOCK_ROWS, n)
+        demand, speed, _, _ = read(a, b)
+        power = np.abs(demand * speed) / RPM_PER_RADPS
+        total += float(power.sum())
+        unmet += float(power[bad[a:b]].sum())
     return Fulfilment(
         unfulfilled_s=float(bad.sum()) * dt_s,
         unfulfilled_pct=float(bad.mean()) * PCT_PER_UNIT,
-        energy_pct=float(power[bad].sum()) / total * PCT_PER_UNIT if total > 0 else 0.0,
+        energy_pct=unmet / total * PCT_PER_UNIT if total > 0 else 0.0,
         torque_limited_s=float(torque_lim.sum()) * dt_s,
         source_limited_s=float(source_lim.sum()) * dt_s,
         deviation_s=float(deviation.sum()) * dt_s,
         regen_refused_s=float(refused.sum()) * dt_s,
     )
+
+
+def fulfilment_of(record: RunRecord, *, tolerance_pct: float = TOLERANCE_PCT,
+                  tolerance_nm: float = TOLERANCE_NM, window_s: float = WINDOW_S) -> Fulfilment:
+    """:func:`fulfilment` of a record, its channels read a block of rows at a time."""
+    d = record.data
+
+    def read(a: int, b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return (d[a:b, COL_DEMAND_TORQUE_NM], d[a:b, COL_DEMAND_SPEED_RPM],
+                d[a:b, COL_MEAS_TORQUE_NM], d[a:b, COL_STATUS_BITS])
+
+    return fulfilment_in_blocks(read, record.n_steps, record.dt_s, tolerance_pct=tolerance_pct,
+                                tolerance_nm=tolerance_nm, window_s=window_s)

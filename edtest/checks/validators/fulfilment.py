@@ -10,7 +10,7 @@ from pydantic import Field
 
 from edtest.checks.registry import CheckContext, CheckParams, fmt, register, result
 from edtest.checks.result import CheckResult
-from edtest.metrics.fulfilment import TOLERANCE_NM, TOLERANCE_PCT, WINDOW_S, fulfilment
+from edtest.metrics.fulfilment import TOLERANCE_NM, TOLERANCE_PCT, WINDOW_S, fulfilment_of
 
 
 class DemandFulfilmentParams(CheckParams):
@@ -38,9 +38,8 @@ def demand_fulfilment(p: DemandFulfilmentParams, ctx: CheckContext) -> CheckResu
     rec = ctx.record
 
     def compute():
-        return fulfilment(rec["demand_torque_nm"], rec["demand_speed_rpm"], rec["meas_torque_nm"],
-                          rec["status_bits"], rec.dt_s, tolerance_pct=p.tolerance_pct,
-                          tolerance_nm=p.tolerance_nm, window_s=p.window_s)
+        return fulfilment_of(rec, tolerance_pct=p.tolerance_pct, tolerance_nm=p.tolerance_nm,
+                             window_s=p.window_s)
 
     f = ctx.cached(f"fulfilment:{p.tolerance_pct}:{p.tolerance_nm}:{p.window_s}", compute)
     passed = f.unfulfilled_pct <= p.max_time_pct and f.energy_pct <= p.max_energy_pct
