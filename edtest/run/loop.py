@@ -5,11 +5,15 @@ across a cycle's end) so that between chunks it can report progress and take Ctr
 writes straight into a preallocated recording (grown, rarely, when the run outlasts the estimate
 from the first cycle's SOC drop). Whatever stops the run, every recorded row is kept.
 
-Recording: float64 for every channel, column-major (each channel contiguous): the loop writes
-a step's channels into as many sequential streams, and every later reader (the metrics, the
-figures, the data files) takes a channel as a view instead of copying it out of the rows. A whole
-CCBC depletion (5.5 M steps of 10 ms) is 0.88 GB; float64 keeps the time column exact (float32
-would round 30 000 s to 2 ms).
+Two recordings, chosen when the run is built:
+
+- :class:`StreamedRecording`, for a run that streams to its folder (every plan run with a report):
+  only the chunk being driven is in memory; the sink copies it to the stream, and the record is
+  read back from the folder afterwards (:mod:`edtest.table`). A 15-hour run costs one chunk.
+- :class:`Recording`, for a run without a folder (unit tests, ``--no-report``): every row in one
+  float64 array, column-major (each channel contiguous), so that every later reader takes a
+  channel as a view. A whole CCBC depletion (5.5 M steps of 10 ms) is 0.88 GB that way; float64
+  keeps the time column exact (float32 would round 30 000 s to 2 ms).
 """
 
 from __future__ import annotations
