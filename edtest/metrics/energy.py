@@ -70,7 +70,7 @@ def dc_energy(dc_power_w: np.ndarray, dt_s: float) -> DcEnergy:
     # sums over the positive and the negative samples: no full-length temporaries (44 MB each
     # for a depletion run), only their masks
     out_j = float(np.sum(dc_power_w, where=dc_power_w > 0.0)) * dt_s
-    in_j = -float(np.sum(dc_power_w, where=dc_power_w < 0.0)) * dt_s
+    in_j = (0.0 - float(np.sum(dc_power_w, where=dc_power_w < 0.0))) * dt_s  # never -0.0
     return DcEnergy(out_j / J_PER_KWH, in_j / J_PER_KWH)
 
 

@@ -144,3 +144,14 @@ def test_cwtvc_bad_weights_are_input_errors():
         weighted_consumption(*arrays, DT, SEGMENTS, {"urban": 1.0})
     with pytest.raises(InputError, match="sum to 1"):
         weighted_consumption(*arrays, DT, SEGMENTS, {"urban": 0.5, "rural": 0.6})
+
+
+def test_dc_energy_without_regeneration_is_plus_zero_and_a_nan_gives_none():
+    # masked sums: no negative sample must read "regen 0.0 %", never "-0.0 %"
+    e = dc_energy(np.array([1000.0, 2000.0, 0.0]), 3.6)
+    assert e.out_kwh == pytest.approx(3000.0 * 3.6 / 3.6e6)
+    assert e.in_kwh == 0.0 and np.copysign(1.0, e.in_kwh) == 1.0
+    e = dc_energy(np.array([1000.0, np.nan, -500.0]), 1.0)  # a NaN is never counted as 0
+    assert np.isnan(e.out_kwh) and np.isnan(e.in_kwh)
+    e = dc_energy(np.array([1000.0, -500.0, -1500.0]), 3.6)
+    assert e.in_kwh == pytest.approx(2000.0 * 3.6 / 3.6e6)
