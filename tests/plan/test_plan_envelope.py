@@ -21,7 +21,9 @@ from edtest.cli import main
 from edtest.errors import PlanError
 from edtest.plan import load_plan
 from edtest.plan.cli import validate_command
-from edtest.plan.envelope import Finding, map_eta, plan_findings
+from edtest.plan.envelope import plan_findings
+from edtest.plan.envelope_power import map_eta
+from edtest.plan.findings import Finding
 from edtest.plant.eds import map_arrays, map_efficiency
 from edtest.session import load_checked_plan
 
