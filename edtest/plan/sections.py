@@ -57,7 +57,7 @@ def section_of(cls: type, name: str, **extra: Any) -> Any:  # a pydantic model c
     """The plan section of a parameter dataclass: one key per field declared with ``plan_key``.
 
     Key, type, bounds, description and whether the key may be left out all come from the field
-    (:func:`edtest.params.plan_key`), so a new parameter is one field in :mod:`edtest.params`.
+    (:func:`edtest.plankey.plan_key`), so a new parameter is one field in :mod:`edtest.params`.
     ``extra`` adds keys of the section's own (pydantic ``(type, default)`` pairs).
     """
     keys: dict[str, Any] = {}

@@ -8,14 +8,8 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from edtest.params import (
-    BenchDelays,
-    DynoDriveParams,
-    DynoParams,
-    EdsLossParams,
-    SensorParams,
-    ShaftParams,
-)
+from edtest.params import BenchDelays, DynoParams
+from edtest.params_plant import DynoDriveParams, EdsLossParams, SensorParams, ShaftParams
 from edtest.plan.sections import (
     NonNegative,
     Positive,

@@ -17,25 +17,21 @@ from edtest.constants import J_PER_KWH, J_PER_WH, MS_PER_S, PCT_PER_UNIT, W_PER_
 from edtest.params import (
     BatteryParams,
     BenchDelays,
-    BenchPlantParams,
     Coastdown,
     ControlParams,
     ConversionParams,
-    DynoDriveParams,
     DynoParams,
-    EdsLossParams,
     EdsParams,
     GradeProfile,
     Limits,
     PackThermal,
-    SensorParams,
-    ShaftParams,
     Termination,
     TestSetup,
     TheveninParams,
     TorqueStep,
     VehicleParams,
 )
+from edtest.params_plant import BenchPlantParams, DynoDriveParams, EdsLossParams, SensorParams, ShaftParams
 from edtest.plan.sections_devices import BatteryModel, EdsModel, TheveninModel
 from edtest.plan.sections_run import ControlModel, LimitsModel, PlantModel
 from edtest.plan.sections_vehicle import ConversionModel, VehicleModel
