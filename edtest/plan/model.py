@@ -28,6 +28,7 @@ from edtest.plan.sections_run import (
     TorqueStepModel,
 )
 from edtest.plan.sections_vehicle import ConversionModel, VehicleModel
+from edtest.plan.setup import build_setup
 from edtest.plan.yamlfile import Marks
 
 
@@ -154,8 +155,6 @@ class Plan(PlanBase):
 
     def to_setup(self, system: str | None = None) -> TestSetup:
         """The plain SI :class:`~edtest.params.TestSetup` for a run (of drive system ``system``)."""
-        from edtest.plan.setup import build_setup
-
         if system is None:
             return build_setup(self, self.eds, self.control)
         chosen = self.system(system)

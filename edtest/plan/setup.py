@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import TYPE_CHECKING, Any, TypeVar, cast
+from typing import Any, Protocol, TypeVar, cast
 
 from pydantic import BaseModel
 
@@ -33,11 +33,36 @@ from edtest.params import (
 )
 from edtest.params_plant import BenchPlantParams, DynoDriveParams, EdsLossParams, SensorParams, ShaftParams
 from edtest.plan.sections_devices import BatteryModel, EdsModel, TheveninModel
-from edtest.plan.sections_run import ControlModel, LimitsModel, PlantModel
+from edtest.plan.sections_run import (
+    ControlModel,
+    CycleModel,
+    LimitsModel,
+    PlantModel,
+    TerminationModel,
+    TorqueStepModel,
+)
 from edtest.plan.sections_vehicle import ConversionModel, VehicleModel
 
-if TYPE_CHECKING:
-    from edtest.plan.model import Plan
+
+class PlanSections(Protocol):
+    """The sections of a cycle plan that :func:`build_setup` reads (an :class:`edtest.plan.Plan`)."""
+
+    @property
+    def cycle(self) -> CycleModel: ...
+    @property
+    def vehicle(self) -> VehicleModel: ...
+    @property
+    def conversion(self) -> ConversionModel: ...
+    @property
+    def battery(self) -> BatteryModel: ...
+    @property
+    def plant(self) -> PlantModel: ...
+    @property
+    def termination(self) -> TerminationModel: ...
+    @property
+    def limits(self) -> LimitsModel: ...
+    @property
+    def torque_step(self) -> TorqueStepModel | None: ...
 
 WH_PER_KWH = J_PER_KWH / J_PER_WH
 R = TypeVar("R")
@@ -169,7 +194,7 @@ def limit_params(lim: LimitsModel) -> Limits:
     return record_of(Limits, lim)
 
 
-def build_setup(plan: Plan, eds: EdsModel, control: ControlModel) -> TestSetup:
+def build_setup(plan: PlanSections, eds: EdsModel, control: ControlModel) -> TestSetup:
     """The whole :class:`~edtest.params.TestSetup` of a plan, for one drive system."""
     c, p = control, plan.plant
     t, lim, step = plan.termination, plan.limits, plan.torque_step
