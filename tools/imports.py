@@ -34,6 +34,7 @@ LAYERS: dict[str, int] = {
     # ground floor: contracts, units, errors, parameters, plain data
     "edtest": 0, "constants": 0, "errors": 0, "params": 0, "signals": 0, "yamlmarks": 0,
     "vectors": 0, "record": 0, "slots": 0, "plugins": 0,
+    "params_plant": 0, "plankey": 0,  # the realistic plant's parameters; plan_key of both
     "fsutil": 0,  # atomic writes and the run-folder marker
     "interrupts": 0,  # SIGINT/SIGTERM/SIGHUP to one stop request
     "shipped": 0,  # where the shipped cycles and plans are (checkout or installed package)
@@ -57,6 +58,7 @@ LAYERS: dict[str, int] = {
     "session": 11, "cli": 11, "pytest_plugin": 11, "__main__": 11, "session_characterisation": 11,
     "identify_cli": 11,  # edtest identify: plan + bench + the identification run, a root
     "runfolder": 11,  # a run folder's life (streamed, reported, resumed): joins run and report
+    "livefolder": 11,  # the run folder while its run goes (created, streamed, finished): run + report
     "sweep": 11,  # edtest sweep: variants of a plan through the session, on Dask
 }
 
