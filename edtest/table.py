@@ -1,0 +1,225 @@
+"""A run's recorded channels on disk, in one file of column blocks, read a channel at a time.
+
+A depletion run records millions of rows (the CCBC bus: 5.5 M steps x 20 channels, 0.88 GB of
+float64). A run that streams to its folder does not keep them in memory: after the run the
+streamed recording (:mod:`edtest.run.stream`) is unpacked, batch by batch, into one file of
+column blocks (:class:`ChannelWriter`: per block, each channel's rows one after the other),
+and the run record's ``data`` is a :class:`ChannelFiles` that reads a channel when asked
+(44 MB of float64 for the CCBC run, about 20 ms from the page cache). Every
+reader of a record (metrics, checks, figures, data files) takes channels one at a time, so the
+memory a report needs is a few channels, not the run.
+
+The file is an anonymous temporary file in the run folder (unlinked when created: nothing is
+left behind by a crash, the disk space returns when the record is dropped, and a record holds
+one file descriptor). Each channel is stored in the type the run folder stores it in (float32
+for the sensors' channels, float64 for the time base; :func:`edtest.run.stream.stream_dtypes`)
+and read back as float64, so the metrics of a run equal, bit for bit, those
+``edtest report RUN_DIR`` computes from its folder.
+
+``ChannelFiles`` indexes like the float64 [n_rows, N_CHANNELS] array it stands for:
+``data[:, c]`` (a channel), ``data[rows, c]``, ``data[-1, c]``, ``data[a:b]`` (a block of rows,
+every channel), ``data.shape``; ``numpy.asarray(data)`` gives the whole array (avoid it).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections import OrderedDict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from edtest.signals import N_CHANNELS
+
+#: Channels read as float64 kept for re-use (each 44 MB for the CCBC run): the metrics read a
+#: few channels several times in a row.
+CACHED_CHANNELS = 1
+
+
+def _pread_into(fd: int, buf: np.ndarray, offset: int) -> None:
+    """Fill ``buf`` from the file at byte ``offset`` (a short read is continued)."""
+    view = buf.data.cast("B")
+    done = 0
+    while done < view.nbytes:
+        got = os.preadv(fd, [view[done:]], offset + done)
+        if got <= 0:
+            raise OSError(f"channel file ends {view.nbytes - done} bytes early")
+        done += got
+
+
+@dataclass(frozen=True)
+class _Block:
+    """One appended block: at byte ``offset``, ``rows`` rows of each channel one after the
+    other (channel c at offset + rows * sum of the item sizes before c); ``used`` of them
+    count (fewer after a truncation)."""
+
+    offset: int
+    rows: int
+    used: int
+
+
+def _first_rows(blocks: list[_Block], n_rows: int) -> list[_Block]:
+    """The blocks that hold the first ``n_rows`` rows, the last one cut to what counts."""
+    kept, total = [], 0
+    for blk in blocks:
+        if total >= n_rows:
+            break
+        use = min(blk.used, n_rows - total)
+        kept.append(_Block(blk.offset, blk.rows, use))
+        total += use
+    return kept
+
+
+class ChannelWriter:
+    """Appends rows to one anonymous file, a block of columns at a time; :meth:`finish` gives
+    the reader.
+
+    Parameters
+    ----------
+    directory
+        Where the temporary file goes (the run folder: the same disk as the recording).
+    dtypes
+        Storage type of each channel (N_CHANNELS entries).
+    """
+
+    def __init__(self, directory: Path, dtypes: list[np.dtype]) -> None:
+        if len(dtypes) != N_CHANNELS:
+            raise ValueError(f"{len(dtypes)} storage types for {N_CHANNELS} channels")
+        self.dtypes = [np.dtype(d) for d in dtypes]
+        self._file: IO[bytes] = tempfile.TemporaryFile(dir=directory, prefix=".edtest-channels-")
+        self._blocks: list[_Block] = []
+        self._end = 0
+        self.n_rows = 0
+
+    def append_columns(self, columns: list[np.ndarray]) -> None:
+        """Append one block given as a column per channel (equal lengths)."""
+        n = len(columns[0]) if columns else 0
+        if n == 0:
+            return
+        self._file.seek(self._end)
+        for col, dt in zip(columns, self.dtypes, strict=True):
+            self._file.write(np.ascontiguousarray(col, dtype=dt).tobytes())
+        self._blocks.append(_Block(self._end, n, n))
+        self._end = self._file.tell()
+        self.n_rows += n
+
+    def truncate(self, n_rows: int) -> None:
+        """Keep the first ``n_rows`` rows (a resumed run drops what followed its last cycle)."""
+        self._blocks = _first_rows(self._blocks, n_rows)
+        self.n_rows = sum(b.used for b in self._blocks)
+
+    def finish(self) -> ChannelFiles:
+        """The reader of everything appended (the writer must not be used after)."""
+        self._file.flush()
+        return ChannelFiles(self._file, self.dtypes, self._blocks)
+
+
+class ChannelFiles:
+    """The recorded channels of a run on disk (one anonymous file), read on demand as float64.
+
+    Build one with :class:`ChannelWriter`. See the module docstring for the indexing.
+    """
+
+    ndim = 2
+    dtype = np.dtype(np.float64)
+
+    def __init__(self, file: IO[bytes], dtypes: list[np.dtype], blocks: list[_Block]) -> None:
+        self._file, self.dtypes, self._blocks = file, dtypes, blocks
+        self._first = np.cumsum([0] + [b.used for b in blocks])  # first row of each block
+        self.n_rows = int(self._first[-1])
+        self._before = np.cumsum([0] + [d.itemsize for d in dtypes])  # bytes per row before c
+        self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, channels), as the array it stands for."""
+        return (self.n_rows, N_CHANNELS)
+
+    def __len__(self) -> int:
+        return self.n_rows
+
+    def _read(self, col: int, start: int, stop: int) -> np.ndarray:
+        dt = self.dtypes[col]
+        out = np.empty(max(stop - start, 0), dtype=dt)
+        if not out.size:
+            return out
+        fd = self._file.fileno()
+        k = int(np.searchsorted(self._first, start, side="right")) - 1
+        while k < len(self._blocks) and self._first[k] < stop:
+            blk, first = self._blocks[k], int(self._first[k])
+            a, b = max(start, first), min(stop, first + blk.used)
+            channel_at = blk.offset + blk.rows * int(self._before[col])
+            _pread_into(fd, out[a - start:b - start], channel_at + (a - first) * dt.itemsize)
+            k += 1
+        return out
+
+    def raw(self, col: int, start: int, stop: int) -> np.ndarray:
+        """Rows ``start:stop`` of channel ``col`` in its stored type (float32 for most: what the
+        data files store; no float64 copy)."""
+        start, stop, _ = slice(start, stop).indices(self.n_rows)
+        return self._read(range(N_CHANNELS)[col], start, max(stop, start))
+
+    def column(self, col: int) -> np.ndarray:
+        """Channel ``col`` (:data:`edtest.signals.COL_*`) as float64 [n_rows] (do not modify it)."""
+        col = range(N_CHANNELS)[col]
+        hit = self._cache.get(col)
+        if hit is not None:
+            self._cache.move_to_end(col)
+            return hit
+        out = self._read(col, 0, self.n_rows).astype(np.float64, copy=False)
+        out.flags.writeable = False
+        self._cache[col] = out
+        while len(self._cache) > CACHED_CHANNELS:
+            self._cache.popitem(last=False)
+        return out
+
+    def rows(self, start: int, stop: int) -> np.ndarray:
+        """Rows ``start:stop`` of every channel, float64 [rows, N_CHANNELS] (a new array)."""
+        start, stop, _ = slice(start, stop).indices(self.n_rows)
+        out = np.empty((max(stop - start, 0), N_CHANNELS), dtype=np.float64)
+        for c in range(N_CHANNELS):
+            out[:, c] = self._read(c, start, max(stop, start))
+        return out
+
+    def __getitem__(self, key: Any) -> np.ndarray:
+        if isinstance(key, tuple):
+            rows, col = key
+            if isinstance(col, (int, np.integer)):
+                if isinstance(rows, (int, np.integer)):
+                    i = range(self.n_rows)[rows]
+                    return self._read(int(col), i, i + 1).astype(np.float64)[0]
+                if isinstance(rows, slice) and rows != slice(None):
+                    start, stop, step = rows.indices(self.n_rows)
+                    if step == 1:
+                        return self._read(range(N_CHANNELS)[col], start, max(stop, start)
+                                          ).astype(np.float64)
+                return self.column(int(col))[rows]
+            return self[rows][:, col] if not isinstance(rows, (int, np.integer)) else \
+                self[rows][col]
+        if isinstance(key, slice):
+            start, stop, step = key.indices(self.n_rows)
+            block = self.rows(start, stop) if step == 1 else np.asarray(self)[key]
+            return block
+        if isinstance(key, (int, np.integer)):
+            i = range(self.n_rows)[key]
+            return self.rows(i, i + 1)[0]
+        return np.asarray(self)[key]
+
+    def head(self, n_rows: int) -> ChannelFiles:
+        """The first ``n_rows`` rows (the same file, read no further)."""
+        return ChannelFiles(self._file, self.dtypes, _first_rows(self._blocks, n_rows))
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        """The whole [n_rows, N_CHANNELS] float64 array (every channel in memory)."""
+        out = np.empty((self.n_rows, N_CHANNELS), dtype=np.float64, order="F")
+        for c in range(N_CHANNELS):
+            out[:, c] = self._read(c, 0, self.n_rows)
+        return out if dtype is None else out.astype(dtype)
+
+    def close(self) -> None:
+        """Close the file (its space returns to the disk); the reader is unusable after."""
+        self._file.close()
+        self._cache.clear()
