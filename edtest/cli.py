@@ -52,7 +52,8 @@ def _demand(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from edtest.session import BenchOptions, option_errors, run_plan_file
+    from edtest.session import BenchOptions, option_errors
+    from edtest.session_run import run_plan_file
 
     bench = BenchOptions(args.bench, None if args.bench_profile is None else Path(args.bench_profile),
                          True if args.realtime else None)
@@ -117,7 +118,7 @@ def _report(args: argparse.Namespace) -> int:
 
 def _resume(args: argparse.Namespace) -> int:
     from edtest.runfolder import resume_folder
-    from edtest.session import SessionOutcome
+    from edtest.session_run import SessionOutcome
 
     run = resume_folder(Path(args.run_dir), bench_spec=args.bench, pdf=not args.no_pdf)
     outcome = SessionOutcome([run])

@@ -43,16 +43,15 @@ import pytest
 
 from edtest.checks.registry import CheckParams, detail_lines
 from edtest.errors import BenchConnectionError, EdtestError, PlanError
+from edtest.progress import ProgressLine
 from edtest.session import (
     BenchOptions,
     PlanRun,
-    ProgressLine,
     execute_plan,
-    load_checked_plan,
     option_errors,
-    summary_lines,
     write_comparison_report,
 )
+from edtest.session_run import load_checked_plan, summary_lines
 from edtest.shipped import resolve_plan_path
 
 _PLANS = pytest.StashKey[dict]()  # resolved plan path -> Plan

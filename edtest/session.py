@@ -7,20 +7,16 @@ pytest's collection, items, exit codes and terminal output.
 
 from __future__ import annotations
 
-import math
 import os
-import sys
-import time
 from collections.abc import Callable
-from contextlib import contextmanager, nullcontext
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, Any
 
 from edtest.checks.registry import run_checks
 from edtest.checks.result import CheckResult
 from edtest.errors import BenchConnectionError
-from edtest.report.formatting import hms
 
 if TYPE_CHECKING:
     from edtest.metrics import Metric
@@ -337,52 +333,6 @@ def _record_of(run: PlanRun) -> RunRecord:
     return run.record
 
 
-def summary_lines(run: PlanRun) -> list[str]:
-    """The summary of one run (format documented in :mod:`edtest.pytest_plugin`)."""
-    if run.plan.kind == "characterisation":
-        from edtest.session_characterisation import characterisation_summary
-
-        return characterisation_summary(run)
-    plan, rec, m = run.plan, run.record, run.metrics
-    label = plan.name + (f" [{run.system}]" if run.system else "")
-    head = f"{label}: {plan.path} (sha256 {plan.sha256[:12]}) on bench {run.bench_spec}"
-    if run.error is not None or rec is None:
-        return [head, f"  run failed: {run.error}"]
-
-    def val(key: str, spec: str, scale: float = 1.0) -> str:
-        v = m[key].value if key in m else math.nan
-        return "n/a" if not math.isfinite(v) else format(v * scale, spec)
-
-    from edtest.report.identity import cycles_text
-
-    failed = [r.name for r in run.results if not r.passed]
-    passed = len(run.results) - len(failed)
-    stop = rec.stop
-    lines = [
-        head,
-        f"  stop: {'ABORTED: ' if stop.aborted else ''}{stop.message}; {cycles_text(rec)}, "
-        f"{val('distance_km', '.1f')} km, {val('duration_s', '.0f')} s",
-        f"  energy {val('consumption_kwh_per_100km', '.1f')} kWh/100 km (DC side), regen "
-        f"{val('regen_share_pct', '.1f')} %, final SOC {val('soc_final', '.1f', 100.0)} %",
-        f"  speed tracking RMS {val('speed_rms_kmh', '.4g')} km/h, in band "
-        f"{val('band_share_pct', '.2f')} %",
-        f"  checks: {passed} passed, {len(failed)} failed"
-        + (f" ({', '.join(failed)})" if failed else ""),
-    ]
-    lateness = rec.extras.get("loop_lateness_s")
-    if lateness:
-        lines.append("  loop lateness " + ", ".join(
-            f"{k} {1e3 * v:.3f} ms" for k, v in lateness.items() if isinstance(v, float)))
-    from edtest.bench.contract import contract_lines  # docs/can.md E5, E7, G2
-
-    lines += contract_lines(rec.extras)
-    if run.report is not None:
-        lines.append(f"  report: {run.report / 'report.html'}")
-    elif run.report_error:
-        lines.append(f"  report: {run.report_error}")
-    return lines
-
-
 def _phase(progress: ProgressFn | None, name: str, done: str | None = None) -> Any:
     """``progress.phase(name, done)`` when the progress shows phases, else a no-op context."""
     phase = getattr(progress, "phase", None)
@@ -390,163 +340,3 @@ def _phase(progress: ProgressFn | None, name: str, done: str | None = None) -> A
 
 
 
-class ProgressLine:
-    """The live line: ``ccbc_bus: cycle 3 of ~27  SOC 91.2 %  elapsed 0:00:02  ETA 0:00:19``.
-
-    ``write(text, newline)`` puts it out: on a terminal it overwrites itself (at most 5 times a
-    second); otherwise a new line at most every 5 s. ``n`` is the plan's cycle count, or estimated
-    from the SOC drop per finished cycle. After the cycles, :meth:`phase` shows each phase
-    (metrics, comparison cycle, report) while it runs and ends it with its elapsed time, so the
-    last line on the terminal is never stale.
-    """
-
-    TTY_EVERY_S = 0.2  # redraw period on a terminal, s
-    LINE_EVERY_S = 5.0  # period of a new line otherwise (CI logs), s
-
-    def __init__(self, label: str, setup: TestSetup, write: Callable[[str, bool], None],
-                 tty: bool) -> None:
-        self.label, self.setup, self.write, self.tty = label, setup, write, tty
-        self.every_s = self.TTY_EVERY_S if tty else self.LINE_EVERY_S
-        self.last_shown = -math.inf
-        self.soc0: float | None = None
-        self.cycle_start: dict[int, float] = {}
-        self.shown = False
-        self.current: str | None = None  # the phase running, if any
-        self.last: tuple[int, float, float] | None = None  # last (cycle, SOC, elapsed) shown
-
-    def phase(self, name: str, done: str | None = None) -> Any:
-        """Context: ``edtest bus: <name> …`` while it runs, ``<name> done in 1.2 s`` after;
-        the first phase first ends the cycle line (``done``: what the run drove)."""
-        @contextmanager
-        def running() -> Any:
-            if self.current is None and self.last is not None:  # the cycles are over
-                k, soc, elapsed = self.last
-                what = done or f"{k + 1} driven, SOC {100 * soc:.1f} %"
-                self._put(f"edtest {self.label}: cycles done: {what}, {hms(elapsed)}",
-                          final=True)
-            self.current, t0 = name, time.monotonic()
-            if self.tty:
-                self._put(f"edtest {self.label}: {name} …", final=False)
-            try:
-                yield
-            finally:
-                self.current = None
-                self._put(f"edtest {self.label}: {name} done in {time.monotonic() - t0:.1f} s",
-                          final=True)
-                self.last = None
-        return running()
-
-    def _put(self, line: str, final: bool) -> None:
-        """Show ``line``: overwriting the live line on a terminal; ``final`` ends it."""
-        if self.tty:
-            self.write("\r" + line.ljust(78), final)
-            self.shown = not final
-        else:
-            self.write(line, True)
-
-    def estimate_cycles(self, cycle_index: int, soc: float) -> str:
-        """The cycle count to the end, as text: exact, ``~n`` estimated, or ``?``."""
-        term = self.setup.termination
-        if term.max_cycles:
-            return str(term.max_cycles)
-        self.cycle_start.setdefault(cycle_index, soc)
-        if self.soc0 is None or cycle_index < 1:
-            return "?"
-        drop = (self.soc0 - self.cycle_start[cycle_index]) / cycle_index
-        if not drop > 0:
-            return "?"
-        left = (self.cycle_start[cycle_index] - term.soc_threshold) / drop  # this one included
-        return f"~{cycle_index + max(1, math.ceil(left - 1e-9))}"
-
-    def __call__(self, cycle_index: int, soc: float, elapsed_s: float, eta_s: float) -> None:
-        if self.current is not None:  # a run inside a phase (the comparison cycle)
-            return
-        self.last = (int(cycle_index), soc, elapsed_s)
-        if self.soc0 is None:
-            self.soc0 = soc
-        n = self.estimate_cycles(int(cycle_index), soc)
-        now = time.monotonic()
-        if now - self.last_shown < self.every_s:
-            return
-        self.last_shown = now
-        line = (f"edtest {self.label}: cycle {int(cycle_index) + 1} of {n}  SOC {100 * soc:.1f} %  "
-                f"elapsed {hms(elapsed_s)}  ETA {hms(eta_s)}")
-        self.write(("\r" + line.ljust(78)) if self.tty else line, not self.tty)
-        self.shown = True
-
-    def close(self) -> None:
-        """Clear the overwritten line on a terminal."""
-        if self.shown and self.tty:
-            self.write("\r" + " " * 80 + "\r", False)
-
-
-@dataclass
-class SessionOutcome:
-    """What ``edtest run`` did: every run of the plan, and the comparison line if any."""
-
-    runs: list[PlanRun]
-    comparison: str = ""
-
-    @property
-    def passed(self) -> bool:
-        """Every run passed (checks, normal stop, report)."""
-        return all(r.passed for r in self.runs)
-
-    def summary_text(self) -> str:
-        """The summary of every run, then the checks that failed with their messages."""
-        lines: list[str] = []
-        for run in self.runs:
-            lines += summary_lines(run)
-            lines += [f"  FAILED {r.message}" for r in run.results if not r.passed]
-        if self.comparison:
-            lines.append(self.comparison)
-        return "\n".join(lines)
-
-
-def load_checked_plan(path: Path) -> tuple[Plan, list[str]]:
-    """Load a plan and compare its cycle's demand with the envelopes, before any bench opens.
-
-    Returns
-    -------
-    plan, warnings
-        The plan and its envelope warnings, one line each (:mod:`edtest.plan.envelope`).
-
-    Raises
-    ------
-    PlanError
-        The plan does not validate, or the demand is beyond what the bench can run.
-    """
-    from edtest.plan import load_plan
-    from edtest.plan.envelope import plan_findings, refuse_errors
-
-    plan = load_plan(path)
-    return plan, [f.format() for f in refuse_errors(plan_findings(plan))]
-
-
-def run_plan_file(path: Path, *, bench: BenchOptions = BenchOptions(),
-                  report_dir: Path | None = Path("reports"), pdf: bool = True,
-                  progress_stream: TextIO = sys.stderr, recording: Any = None) -> SessionOutcome:
-    """``edtest run PLAN``: every drive system of the plan on the bench, checked and reported."""
-    plan, warnings = load_checked_plan(path)
-    for line in warnings:  # once, at the start
-        progress_stream.write(f"edtest: {line}\n")
-    runs = []
-    for system in (plan.system_names if plan.systems else [None]):
-        tty = progress_stream.isatty()
-
-        def write(text: str, newline: bool) -> None:
-            progress_stream.write(text + ("\n" if newline else ""))
-            progress_stream.flush()
-
-        progress = ProgressLine(plan.name + (f"[{system}]" if system else ""),
-                                plan.to_setup(system), write, tty)
-        try:
-            runs.append(execute_plan(plan, system, bench=bench, report_root=report_dir,
-                                     recording=recording,
-                                     pdf=pdf, progress=progress))
-        finally:
-            progress.close()
-    comparison = ""
-    if plan.systems and report_dir is not None and all(r.record is not None for r in runs):
-        comparison = write_comparison_report(runs, report_dir, pdf and plan.report.pdf)
-    return SessionOutcome(runs, comparison)

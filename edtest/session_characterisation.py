@@ -38,7 +38,7 @@ def execute_characterisation(run: Any, *, report_root: Path | None, pdf: bool,
                              progress: Any = None) -> Any:
     """Run ``run.plan`` (a characterisation) on ``run.bench``; fill and return ``run``.
 
-    ``progress``: the session's :class:`~edtest.session.ProgressLine` (its writer is used).
+    ``progress``: the session's :class:`~edtest.progress.ProgressLine` (its writer is used).
     """
     from edtest.bench.factory import open_bench
     from edtest.characterise.analysis import analyse

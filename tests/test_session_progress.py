@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from edtest.params import TestSetup, Termination
-from edtest.session import ProgressLine, hms
+from edtest.params import Termination, TestSetup
+from edtest.progress import ProgressLine
+from edtest.report.formatting import hms
 
 
 class Terminal:

@@ -36,6 +36,7 @@ LAYERS: dict[str, int] = {
     "vectors": 0, "record": 0, "slots": 0, "plugins": 0,
     "params_plant": 0, "plankey": 0,  # the realistic plant's parameters; plan_key of both
     "fsutil": 0,  # atomic writes and the run-folder marker
+    "table": 0,  # a streamed run's record on disk (the run record's data)
     "interrupts": 0,  # SIGINT/SIGTERM/SIGHUP to one stop request
     "shipped": 0,  # where the shipped cycles and plans are (checkout or installed package)
     "data": 0,  # edtest/data/eds/make_map.py: a script that writes the shipped map
@@ -60,6 +61,8 @@ LAYERS: dict[str, int] = {
     "runfolder": 11,  # a run folder's life (streamed, reported, resumed): joins run and report
     "livefolder": 11,  # the run folder while its run goes (created, streamed, finished): run + report
     "sweep": 11,  # edtest sweep: variants of a plan through the session, on Dask
+    "session_run": 11,  # edtest run PLAN / pytest --testplan: the plan file checked, run, summed up
+    "progress": 11,  # the live progress line of those fronts
 }
 
 

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from plan_text import line_of
 
-from edtest import session
+from edtest import session, session_run
 from edtest.cli import main
 from edtest.errors import PlanError
 from edtest.plan import load_plan
@@ -25,7 +25,7 @@ from edtest.plan.envelope import plan_findings
 from edtest.plan.envelope_power import map_eta
 from edtest.plan.findings import Finding
 from edtest.plant.eds import map_arrays, map_efficiency
-from edtest.session import load_checked_plan
+from edtest.session_run import load_checked_plan
 
 REPO = Path(__file__).resolve().parents[2]
 PLANS = REPO / "testplans"
@@ -249,7 +249,7 @@ def test_the_map_lookup_is_the_plants() -> None:
 
 def test_edtest_run_refuses_an_envelope_error_before_the_bench(
         plan_dir: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    monkeypatch.setattr(session, "execute_plan",
+    monkeypatch.setattr(session_run, "execute_plan",
                         lambda *args, **kwargs: pytest.fail("the bench was opened"))
     path = truck(plan_dir, "    max_speed_rpm: 4500", "    max_speed_rpm: 3000")
     assert main(["run", str(path), "--bench", "sim", "--report-dir", str(plan_dir / "r")]) == 4
@@ -268,10 +268,10 @@ def test_edtest_run_prints_the_warnings_once_at_the_start(
         runs.append(system)
         return session.PlanRun(plan, system, session.BenchOptions())  # type: ignore[arg-type]
 
-    monkeypatch.setattr(session, "execute_plan", execute)
+    monkeypatch.setattr(session_run, "execute_plan", execute)
     path = with_section(plan_dir, "eds: {max_power_kw: 150}")
     stream = io.StringIO()
-    session.run_plan_file(path, report_dir=None, progress_stream=stream)
+    session_run.run_plan_file(path, report_dir=None, progress_stream=stream)
     assert runs == [None]
     warning = only(findings_of(path), "eds.max_power_kw").format()
     assert stream.getvalue().splitlines()[0] == f"edtest: {warning}"

@@ -16,6 +16,7 @@ import edtest.plant.eds  # noqa: F401
 import edtest.pytest_plugin  # noqa: F401
 import edtest.session as session
 from edtest.errors import BenchConnectionError
+from edtest.progress import ProgressLine
 from edtest.record import StopCode
 
 PLANS = Path(__file__).resolve().parents[2] / "testplans"
@@ -116,7 +117,7 @@ def test_junit_xml_carries_the_measured_values(pytester: pytest.Pytester, plans:
 
 def test_progress_line(pytester: pytest.Pytester, plans: Path, fake: FakeRuns,
                        monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(session.ProgressLine, "LINE_EVERY_S", 0.0)
+    monkeypatch.setattr(ProgressLine, "LINE_EVERY_S", 0.0)
     text = BASE.replace("  max_cycles: 1 ", "  # no cycle count ") + CHECKS.format(max_c=160)
     write_plan(plans, text=text)
     result = run(pytester, "--testplan", "plan.yaml")
