@@ -33,7 +33,7 @@ from edtest.report import plotstyle as ps
 from edtest.report.decimate import minmax_envelope
 from edtest.report.effmap import (
     load_map,
-    operating_grid,
+    operating_grid_of,
     peak_map_efficiency_pct,
     peak_measured_efficiency_pct,
 )
@@ -43,7 +43,7 @@ from edtest.report.plotstyle import FigureSpec
 from edtest.report.render import render_html, render_pdf
 from edtest.report.results import metric_value
 from edtest.report.summary import jsonable, write_summary
-from edtest.signals import COL_DC_POWER_W, COL_MEAS_SPEED_RPM, COL_MEAS_TORQUE_NM, COL_SOC, COL_TIME_S
+from edtest.signals import COL_SOC, COL_TIME_S
 
 Entry = tuple[str, RunRecord, dict[str, Metric], list[CheckResult]]
 
@@ -85,9 +85,7 @@ INFO_ROWS: tuple[RowDef, ...] = (
 def entry_figures(label: str, record: RunRecord, metrics: dict[str, Metric]) -> dict[str, float]:
     """The Table 3 figures of one entry (NaN where not available)."""
     eds = record.setup.eds
-    d = record.data
-    grid = operating_grid(d[:, COL_MEAS_SPEED_RPM], d[:, COL_MEAS_TORQUE_NM],
-                          d[:, COL_DC_POWER_W], record.dt_s, eds)
+    grid = operating_grid_of(record)
     mapgrid, _reason = load_map(eds)
     out = {
         "peak_efficiency_pct": peak_measured_efficiency_pct(grid),

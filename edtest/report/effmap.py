@@ -20,6 +20,8 @@ from edtest.constants import PCT_PER_UNIT, rpm_to_radps
 from edtest.errors import EdtestError
 from edtest.params import EdsParams
 from edtest.plant.eds import map_arrays, resolve_map_path
+from edtest.record import RunRecord
+from edtest.signals import COL_DC_POWER_W, COL_MEAS_SPEED_RPM, COL_MEAS_TORQUE_NM
 
 #: rad/s per rpm (ω = N · 2π/60), a constant for the compiled kernel.
 RAD_PER_RPM_S = float(rpm_to_radps(1.0))
@@ -110,6 +112,28 @@ def operating_grid(
                 n_speed / (n_edges[-1] - n_edges[0]), float(t_edges[0]),
                 n_torque / (t_edges[-1] - t_edges[0]), acc)
     return OperatingGrid(n_edges, t_edges, acc[0] * dt_s, acc[1] * dt_s, acc[2] * dt_s)
+
+
+#: Rows of a record binned per block (a streamed run's record is read a block at a time).
+BLOCK_ROWS = 1 << 20
+
+
+def operating_grid_of(record: RunRecord, n_speed: int = 70, n_torque: int = 60) -> OperatingGrid:
+    """:func:`operating_grid` of a record's measured speed, torque and DC power, binned a block
+    of rows at a time in order: the same sums, bit for bit, as one pass."""
+    eds, d, n = record.setup.eds, record.data, record.n_steps
+    grid = operating_grid(np.zeros(0), np.zeros(0), np.zeros(0), 1.0, eds, n_speed, n_torque)
+    acc = np.zeros((3, n_speed, n_torque))
+    n_edges, t_edges = grid.speed_edges_rpm, grid.torque_edges_nm
+    for a in range(0, n, BLOCK_ROWS):
+        rows = slice(a, min(a + BLOCK_ROWS, n))
+        _bin_kernel(np.asarray(d[rows, COL_MEAS_SPEED_RPM], dtype=float),
+                    np.asarray(d[rows, COL_MEAS_TORQUE_NM], dtype=float),
+                    np.asarray(d[rows, COL_DC_POWER_W], dtype=float), float(n_edges[0]),
+                    n_speed / (n_edges[-1] - n_edges[0]), float(t_edges[0]),
+                    n_torque / (t_edges[-1] - t_edges[0]), acc)
+    dt = record.dt_s
+    return OperatingGrid(n_edges, t_edges, acc[0] * dt, acc[1] * dt, acc[2] * dt)
 
 
 @numba.njit(cache=True)

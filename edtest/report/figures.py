@@ -38,7 +38,6 @@ from edtest.report.formatting import fmt_num
 from edtest.report.plotstyle import FigureSpec, legend_above, pad_ylim
 from edtest.signals import (
     COL_CMD_TORQUE_NM,
-    COL_CYCLE_INDEX,
     COL_CYCLE_TIME_S,
     COL_DC_CURRENT_A,
     COL_DC_VOLTAGE_V,
@@ -93,7 +92,6 @@ class RunPlots:
         self.dir = folder / "figures"
         self.t = record.data[:, COL_TIME_S]
         self.ax = ps.time_axis(record.duration_s)
-        self.cycle = record.data[:, COL_CYCLE_INDEX]
         self.stats = cycle_stats(record)
         self.zoom_requested = _zoom_request(record.meta)
         self.windows = self._zoom_windows()
@@ -105,8 +103,9 @@ class RunPlots:
         self._idx = {c: idx[:, k] for k, c in enumerate(cols)}
 
     # -- helpers -------------------------------------------------------------------------------
-    def col(self, c: int) -> np.ndarray:
-        return self.record.data[:, c]
+    def col(self, c: int, rows: slice = slice(None)) -> np.ndarray:
+        """Channel ``c`` (its ``rows`` only: a streamed run's record reads no more than that)."""
+        return self.record.data[rows, c]
 
     def cenv(self, c: int, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
         """Min/max envelope of whole-run channel ``c`` (times ``scale`` > 0), time in the axis
@@ -140,7 +139,7 @@ class RunPlots:
             c0, c1 = self.zoom_requested
         else:
             i0, i1 = int(st.start[0]), int(st.stop[0])
-            t0, t1 = busiest_window(self.t[i0:i1], self.col(COL_DEMAND_SPEED_KMH)[i0:i1],
+            t0, t1 = busiest_window(self.t[i0:i1], self.col(COL_DEMAND_SPEED_KMH, slice(i0, i1)),
                                     ZOOM_S, start_s=float(self.t[i0]),
                                     end_s=float(self.t[i1 - 1]))
             base = float(self.t[i0] - t_cyc[i0])
@@ -192,7 +191,7 @@ class RunPlots:
         for ax, w in zip(axes[:, 0], self.windows, strict=False):
             sl = self.window_slice(w, margin_s=2 * BAND_S)
             t = self.t[sl]
-            demand, meas = self.col(COL_DEMAND_SPEED_KMH)[sl], self.col(COL_MEAS_SPEED_KMH)[sl]
+            demand, meas = self.col(COL_DEMAND_SPEED_KMH, sl), self.col(COL_MEAS_SPEED_KMH, sl)
             lower, upper = tolerance_band(np.ascontiguousarray(demand), self.record.dt_s,
                                           BAND_KMH, BAND_S)
             view = (t >= w.t0_s) & (t <= w.t1_s)
@@ -232,11 +231,11 @@ class RunPlots:
             sl = self.window_slice(w)
             t = self.t[sl]
             spans += self.shade(ax, sl, seen)
-            ax.plot(*self.zenv(t, self.col(COL_DEMAND_TORQUE_NM)[sl]), color=ps.DEMAND_COLOR,
+            ax.plot(*self.zenv(t, self.col(COL_DEMAND_TORQUE_NM, sl)), color=ps.DEMAND_COLOR,
                     lw=2.2, alpha=0.55, label="demand (vehicle model)")
-            ax.plot(*self.zenv(t, self.col(COL_CMD_TORQUE_NM)[sl]), color=ps.ORANGE, lw=0.9,
+            ax.plot(*self.zenv(t, self.col(COL_CMD_TORQUE_NM, sl)), color=ps.ORANGE, lw=0.9,
                     ls="--", label="command to the motor controller")
-            ax.plot(*self.zenv(t, self.col(COL_MEAS_TORQUE_NM)[sl]), color=ps.BLUE, lw=1.0,
+            ax.plot(*self.zenv(t, self.col(COL_MEAS_TORQUE_NM, sl)), color=ps.BLUE, lw=1.0,
                     label="measured")
             ax.set_xlim(w.t0_s, w.t1_s)
             ax.set_ylabel("Motor torque (N·m)")

@@ -11,16 +11,13 @@ import numpy as np
 from edtest.constants import PCT_PER_UNIT
 from edtest.metrics.tracking import tracking_error
 from edtest.report import plotstyle as ps
-from edtest.report.effmap import load_map, map_display_name, operating_grid, torque_envelope
+from edtest.report.effmap import load_map, map_display_name, operating_grid_of, torque_envelope
 from edtest.report.figures_ident import identification_figure
 from edtest.report.formatting import fmt_num
 from edtest.report.plotstyle import FigureSpec
 from edtest.signals import (
-    COL_DC_POWER_W,
     COL_DEMAND_SPEED_KMH,
     COL_MEAS_SPEED_KMH,
-    COL_MEAS_SPEED_RPM,
-    COL_MEAS_TORQUE_NM,
     COL_TIME_S,
 )
 
@@ -55,8 +52,7 @@ def effmap_figure(plots: RunPlots) -> FigureSpec:
     """Operating points (time per cell, every sample) over the EDS map inside its envelope."""
     rec = plots.record
     eds = rec.setup.eds
-    grid = operating_grid(plots.col(COL_MEAS_SPEED_RPM), plots.col(COL_MEAS_TORQUE_NM),
-                          plots.col(COL_DC_POWER_W), rec.dt_s, eds)
+    grid = operating_grid_of(rec)
     mapgrid, reason = load_map(eds)
     fig, axes = ps.new_figure(11.5)
     ax = axes[0, 0]
@@ -151,8 +147,8 @@ def preview_figure(plots: RunPlots) -> FigureSpec | None:
     vb = (tb >= w.t0_s) & (tb <= w.t1_s)
     fig, axes = ps.new_figure(13.0, 3, 1, sharex=True, height_ratios=[2, 2, 2])
     a, b, c = axes[:, 0]
-    demand = plots.col(COL_DEMAND_SPEED_KMH)[sl]
-    meas = plots.col(COL_MEAS_SPEED_KMH)[sl]
+    demand = plots.col(COL_DEMAND_SPEED_KMH, sl)
+    meas = plots.col(COL_MEAS_SPEED_KMH, sl)
     z = plots.zenv
     a.plot(*z(t, demand), color=ps.DEMAND_COLOR, lw=1.0, label="demand (cycle)")
     a.set_ylabel("Demand speed\n(km/h)")

@@ -113,7 +113,7 @@ def window(plots: RunPlots) -> Any:
                                 (COL_MEAS_SPEED_KMH, "measured speed", 1, "#0072B2"),
                                 (COL_DEMAND_TORQUE_NM, "demand torque", 2, "#444444"),
                                 (COL_MEAS_TORQUE_NM, "measured torque", 2, "#0072B2")):
-        tt, y = minmax_envelope(t, plots.col(c)[sl], WINDOW_BUCKETS)
+        tt, y = minmax_envelope(t, plots.col(c, sl), WINDOW_BUCKETS)
         fig.add_scattergl(x=_f32(tt), y=_f32(y), name=name, row=row, col=1,
                           line={"color": color, "width": 1})
     for sp in limited_spans(plots.record, sl, t):

@@ -60,3 +60,18 @@ def test_envelope_in_blocks_is_the_one_pass(pair, monkeypatch):
         one = decimate.envelope_indices(memory.data, buckets, cols)
         np.testing.assert_array_equal(decimate.envelope_indices(streamed.data, buckets, cols),
                                       one)
+
+
+def test_operating_grid_in_blocks_is_the_one_pass(pair, monkeypatch):
+    from edtest.report import effmap
+    from edtest.signals import COL_MEAS_SPEED_RPM
+
+    memory, streamed = pair
+    d = np.asarray(memory.data)
+    one = effmap.operating_grid(d[:, COL_MEAS_SPEED_RPM], d[:, COL_MEAS_TORQUE_NM],
+                                d[:, COL_DC_POWER_W], memory.dt_s, memory.setup.eds)
+    monkeypatch.setattr(effmap, "BLOCK_ROWS", 4096)
+    for rec in (memory, streamed):
+        grid = effmap.operating_grid_of(rec)
+        for name in ("time_s", "mech_j", "dc_j", "speed_edges_rpm", "torque_edges_nm"):
+            np.testing.assert_array_equal(getattr(grid, name), getattr(one, name), err_msg=name)
