@@ -40,7 +40,7 @@ from edtest.report.figures import RunPlots
 from edtest.report.formatting import safe_filename
 from edtest.report.interactive import interactive_figures, plotly_js
 from edtest.report.plotstyle import FigureSpec
-from edtest.report.render import render_html, render_pdf, render_text
+from edtest.report.render import render_html, render_pdf, render_text, warm_up_pdf
 from edtest.report.results import cycle_rows
 from edtest.report.safety import safety_record
 from edtest.report.summary import build_summary, write_summary
@@ -115,10 +115,14 @@ def _move_can_logs(record: RunRecord, folder: Path) -> list[dict[str, Any]]:
     return out
 
 
-def _data_file(writer: Any, record: RunRecord, path: Path, ident: dict[str, Any]) -> str:
-    """Write one data file and return its SHA-256 (runs in a worker thread)."""
+def _data_file(writer: Any, record: RunRecord, path: Path, ident: dict[str, Any],
+               clock: _Clock) -> str:
+    """Write one data file and return its SHA-256 (runs in a worker thread); the clock notes
+    when it was done (``timing_s["<file>_done"]``, s from the start)."""
     writer(record, path, identity=ident)
-    return file_sha256(path)
+    sha = file_sha256(path)
+    clock.mark(f"{path.name}_done")
+    return sha
 
 
 def write_run_folder(
@@ -171,9 +175,9 @@ def write_run_folder(
         with ThreadPoolExecutor(max_workers=2, thread_name_prefix="edtest-report") as pool:
             futures: dict[str, Future[str]] = {
                 "signals.mf4": pool.submit(_data_file, write_mdf4, record, folder / "signals.mf4",
-                                           ident),
+                                           ident, clock),
                 "signals.parquet": pool.submit(_data_file, write_parquet, record,
-                                               folder / "signals.parquet", ident),
+                                               folder / "signals.parquet", ident, clock),
             }
             if plan.content:
                 atomic_write_bytes(folder / "plan.yaml", plan.content)
@@ -186,6 +190,9 @@ def write_run_folder(
             clock.lap("figures")
             views = interactive_figures(plots)
             clock.lap("interactive")
+            if pdf:  # while the data files are written: the PDF waits for their hashes
+                warm_up_pdf()
+                clock.lap("pdf_warm_up")
             hashes = {k: f.result() for k, f in futures.items()}
             clock.lap("data_files_wait")
         files = _files(folder, hashes, figures, can_logs, bool(plan.content), pdf)
@@ -228,6 +235,10 @@ class _Clock:
         self.laps["total"] = round(now - self.t0, 3)
         self.laps["total_cpu"] = round(cpu - self.c0, 3)
         self.last, self.clast = now, cpu
+
+    def mark(self, name: str) -> None:
+        """Note the wall time since the start as ``name`` (from any thread)."""
+        self.laps[name] = round(time.perf_counter() - self.t0, 3)
 
 
 def _files(folder: Path, hashes: dict[str, str], figures: list[FigureSpec],

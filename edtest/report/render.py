@@ -57,10 +57,7 @@ def render_pdf(html_path: Path, pdf_path: Path, html_text: str | None = None) ->
     """
     from weasyprint import HTML
 
-    for name in ("weasyprint", "fontTools"):  # their per-glyph chatter, unless a user set a level
-        logger = logging.getLogger(name)
-        if logger.level == logging.NOTSET:
-            logger.setLevel(logging.ERROR)
+    _quiet_weasyprint()
     if html_text is not None:
         document = HTML(string=html_text, base_url=str(html_path.parent) + "/").render()
     else:
@@ -68,3 +65,28 @@ def render_pdf(html_path: Path, pdf_path: Path, html_text: str | None = None) ->
     with atomic_path(pdf_path) as tmp:
         document.write_pdf(str(tmp))
     return len(document.pages)
+
+
+def _quiet_weasyprint() -> None:
+    """WeasyPrint's and fontTools' per-glyph chatter off, unless a user set a level."""
+    for name in ("weasyprint", "fontTools"):
+        logger = logging.getLogger(name)
+        if logger.level == logging.NOTSET:
+            logger.setLevel(logging.ERROR)
+
+
+def warm_up_pdf() -> None:
+    """Import WeasyPrint and have it load the report's fonts (a few lines in the report's
+    style), so that :func:`render_pdf` starts at once.
+
+    The run folder calls it while the data files are still being written: the PDF waits for
+    their sizes and SHA-256 (its file table), and this part of its cost (about half a second)
+    then no longer follows them.
+    """
+    from weasyprint import HTML
+
+    _quiet_weasyprint()
+    HTML(string=f"<html><head><style>{stylesheet()}</style></head><body><h1>edtest</h1><p>"
+                "report <b>PASS</b> <span class=\"mono\">0123456789abcdef</span></p>"
+                "<table><tr><th>a</th><td class=\"num\">1.5</td></tr></table></body></html>"
+         ).render()

@@ -67,6 +67,11 @@ def test_summary_is_complete(hostile_folder: Path) -> None:
             "bench_can.asc"} <= set(files)
     assert files["signals.mf4"]["bytes"] == (hostile_folder / "signals.mf4").stat().st_size
     assert len(files["signals.mf4"]["sha256"]) == 64
+    # the time of each step of writing the folder, and when each data file was done
+    timing = doc["report"]["timing_s"]
+    assert {"reduce", "figures", "interactive", "pdf_warm_up", "data_files_wait", "html", "pdf",
+            "signals.mf4_done", "signals.parquet_done"} <= set(timing)
+    assert max(timing["signals.mf4_done"], timing["signals.parquet_done"]) <= timing["total"]
 
 
 def test_plan_text_is_escaped_everywhere(hostile_folder: Path) -> None:
