@@ -16,7 +16,7 @@ import numba
 import numpy as np
 
 import edtest
-from edtest.constants import PCT_PER_UNIT, rpm_to_radps
+from edtest.constants import PCT_PER_UNIT, RPM_PER_RADPS, rpm_to_radps
 from edtest.errors import EdtestError
 from edtest.params import EdsParams
 from edtest.plant.eds import map_arrays, resolve_map_path
@@ -164,7 +164,35 @@ def peak_map_efficiency_pct(mapgrid: MapGrid, grid: OperatingGrid) -> float:
 def torque_envelope(eds: EdsParams, n_points: int = 200) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Motoring and regen torque limits over speed: (speed_rpm, max_nm, min_nm)."""
     n = np.linspace(0.0, eds.max_speed_rpm, n_points)
-    w = np.maximum(rpm_to_radps(n), 1e-9)
+    return (n, *_torque_limits(eds, n))
+
+
+def envelope_outline(eds: EdsParams,
+                     n_points: int = 48) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The torque envelope to draw: (speed_rpm, max_nm, min_nm) at few, well-placed speeds.
+
+    The speeds are 0, both corner speeds (constant torque meets constant power, motoring and
+    regen), the maximum speed and ``n_points`` geometrically spaced speeds from the lower
+    corner up: the polyline has the envelope's corners exactly and follows the constant-power
+    hyperbolas with the same small relative chord error on every segment (0.02 % of the torque
+    for the CCBC bus's EDS, 0.03 pt on the map figure), where 200 evenly spaced speeds cut the
+    corner by 0.5 pt and spend a quarter of their points on the straight constant-torque
+    stretch. The map figure uses it as the map's clip path too, which WeasyPrint draws again
+    for every contour line and label.
+    """
+    top = max(float(eds.max_speed_rpm), 1.0)
+    corners = [float(RPM_PER_RADPS * p / t)
+               for p, t in ((eds.max_power_w, eds.max_torque_nm),
+                            (eds.max_regen_power_w, eds.max_regen_torque_nm)) if p > 0 and t > 0]
+    corners = [c for c in corners if 0.0 < c < top]
+    above = np.geomspace(min(corners), top, n_points) if corners else np.zeros(0)
+    n = np.unique(np.concatenate([[0.0, top], corners, above]))
+    return (n, *_torque_limits(eds, n))
+
+
+def _torque_limits(eds: EdsParams, speed_rpm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(max_nm, min_nm) of the EDS at ``speed_rpm``: peak torque, then constant power."""
+    w = np.maximum(rpm_to_radps(speed_rpm), 1e-9)
     t_max = np.minimum(eds.max_torque_nm, eds.max_power_w / w)
     t_min = -np.minimum(eds.max_regen_torque_nm, eds.max_regen_power_w / w)
-    return n, t_max, t_min
+    return t_max, t_min

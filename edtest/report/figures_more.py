@@ -11,7 +11,7 @@ import numpy as np
 from edtest.constants import PCT_PER_UNIT
 from edtest.metrics.tracking import tracking_error
 from edtest.report import plotstyle as ps
-from edtest.report.effmap import load_map, map_display_name, operating_grid, torque_envelope
+from edtest.report.effmap import envelope_outline, load_map, map_display_name, operating_grid
 from edtest.report.figures_ident import identification_figure
 from edtest.report.formatting import fmt_num
 from edtest.report.plotstyle import FigureSpec
@@ -46,7 +46,7 @@ def _envelope_patch(eds: Any) -> Any:
     """The EDS torque envelope (motoring above, regen below) as a closed polygon patch."""
     from matplotlib.patches import Polygon
 
-    n, t_max, t_min = torque_envelope(eds)
+    n, t_max, t_min = envelope_outline(eds)
     outline = np.concatenate([np.column_stack([n, t_max]), np.column_stack([n, t_min])[::-1]])
     return Polygon(outline, closed=True, facecolor="none", edgecolor="none")
 
@@ -95,7 +95,7 @@ def effmap_figure(plots: RunPlots) -> FigureSpec:
         if ii.size:
             ax.scatter(centres_n[ii], centres_t[jj], s=SHARE_AREAS[k], facecolors=SHARE_FILLS[k],
                        edgecolors=ps.BLACK, linewidths=0.5, zorder=3, label=label)
-    n, t_max, t_min = torque_envelope(eds)
+    n, t_max, t_min = envelope_outline(eds)
     ax.plot(n, t_max, color=ps.VERMILION, lw=1.3, label="torque envelope")
     ax.plot(n, t_min, color=ps.VERMILION, lw=1.3)
     ax.axhline(0.0, color=ps.DEMAND_COLOR, lw=0.6)

@@ -16,8 +16,10 @@ from edtest.report.cyclestats import cycle_stats
 from edtest.report.decimate import (
     band_buckets, busiest_window, coarsen_envelope, envelope_indices, minmax_envelope,
 )
+from edtest.constants import RPM_PER_RADPS
 from edtest.report.effmap import (
-    load_map, operating_grid, peak_map_efficiency_pct, peak_measured_efficiency_pct,
+    envelope_outline, load_map, operating_grid, peak_map_efficiency_pct,
+    peak_measured_efficiency_pct, torque_envelope,
 )
 from edtest.report.formatting import fmt_num, fmt_unit, safe_filename
 from edtest.report.identity import overall_verdict, resolve_plan, sha256_of, stop_info
@@ -129,6 +131,18 @@ def test_cycle_band_share_is_the_metrics_tolerance_band() -> None:
     expected = [inside[a:b].mean() * 100.0 for a, b in zip(st.start, st.stop, strict=True)]
     assert 0.0 < min(expected) < 100.0
     np.testing.assert_allclose(st.band_share_pct, expected, rtol=1e-12)
+
+
+def test_envelope_outline_has_the_corners_and_follows_the_hyperbolas() -> None:
+    eds = EdsParams()
+    n, t_max, t_min = envelope_outline(eds)
+    dense_n, dense_max, dense_min = torque_envelope(eds, 20_001)
+    corner = RPM_PER_RADPS * eds.max_power_w / eds.max_torque_nm
+    assert n[0] == 0.0 and n[-1] == eds.max_speed_rpm and n.size < 60
+    assert np.any(np.isclose(n, corner, rtol=1e-12, atol=0.0))  # the corner itself is a vertex
+    assert t_max[0] == eds.max_torque_nm and t_min[0] == -eds.max_regen_torque_nm
+    for drawn, exact in ((t_max, dense_max), (t_min, dense_min)):
+        np.testing.assert_allclose(np.interp(dense_n, n, drawn), exact, rtol=1e-3)
 
 
 def test_band_buckets_never_narrow_the_band() -> None:
