@@ -7,8 +7,9 @@ the depletion run to its SOC threshold on the simulated bench, about 5 M control
 channels for the CCBC bus, the comparison cycle without preview, metrics, checks) and times
 ``edtest.report.write_run_folder`` on that record; ``--synthetic`` builds a record of the same
 size from the CCBC trace instead. Prints the page count, the time of each step (summary.json
-``report.timing_s``), the render time (wall and CPU), the peak memory, the size of every file;
-the last line is one JSON object with ``render_wall_s`` and ``peak_rss_mb``.
+``report.timing_s``) and when each data file was done (the HTML and the PDF show their hashes,
+so they follow the last one), the render time (wall and CPU), the peak memory, the size of
+every file; the last line is one JSON object with ``render_wall_s`` and ``peak_rss_mb``.
 
 Memory: ``peak_rss_mb`` is the process's peak resident set while ``write_run_folder`` runs
 (the high-water mark is reset just before it, via ``/proc/self/clear_refs``), which includes
@@ -116,6 +117,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"report.pdf: {pages} pages (A4)")
         steps = summary["report"].get("timing_s", {})
         print("steps (s): " + ", ".join(f"{k} {v:.2f}" for k, v in steps.items()))
+        done = {k.removesuffix("_done"): v for k, v in steps.items() if k.endswith("_done")}
+        after = steps.get("html", 0.0) + steps.get("pdf", 0.0)
+        before = sum(steps.get(k, 0.0) for k in ("reduce", "figures", "interactive", "pdf_warm_up"))
+        if done:  # the HTML and the PDF show the data files' hashes: they follow the last one
+            print("data files done at (s): " + ", ".join(f"{k} {v:.2f}" for k, v in done.items())
+                  + f"; then HTML and PDF {after:.2f} s; the report's steps before: {before:.2f} s")
         load = os.getloadavg()[0]
         print(f"write_run_folder: {wall_s:.2f} s wall, {cpu_s:.2f} s CPU (all threads); "
               f"target <= {TARGET_S:g} s wall; machine load average {load:.2f} on "
@@ -132,6 +139,8 @@ def main(argv: list[str] | None = None) -> int:
             "target_mb": TARGET_MB, "within_time_target": wall_s <= TARGET_S,
             "within_memory_target": peak <= TARGET_MB, "loadavg_1min": round(load, 2),
             "sizes_bytes": sizes, "total_bytes": sum(sizes.values()),
+            "data_files_done_s": {k.removesuffix("_done"): v for k, v in steps.items()
+                                  if k.endswith("_done")},
         }
     finally:
         if not args.keep:
