@@ -10,24 +10,36 @@ import pytest
 from report_synth import synthetic_record
 
 from edtest.checks.result import CheckResult
+from edtest.constants import RPM_PER_RADPS
 from edtest.metrics import Metric
 from edtest.metrics.tracking import tolerance_band, tracking_error
+from edtest.params import EdsParams
+from edtest.record import StopCode, StopReason
 from edtest.report.cyclestats import cycle_stats
 from edtest.report.decimate import (
-    band_buckets, busiest_window, coarsen_envelope, envelope_indices, minmax_envelope,
+    band_buckets,
+    busiest_window,
+    coarsen_envelope,
+    envelope_indices,
+    minmax_envelope,
 )
-from edtest.constants import RPM_PER_RADPS
 from edtest.report.effmap import (
-    envelope_outline, load_map, operating_grid, peak_map_efficiency_pct,
-    peak_measured_efficiency_pct, torque_envelope,
+    envelope_outline,
+    load_map,
+    operating_grid,
+    peak_map_efficiency_pct,
+    peak_measured_efficiency_pct,
+    torque_envelope,
 )
 from edtest.report.formatting import fmt_num, fmt_unit, safe_filename
 from edtest.report.identity import overall_verdict, resolve_plan, sha256_of, stop_info
 from edtest.report.results import metric_groups, metric_row, table2_rows
-from edtest.params import EdsParams
-from edtest.record import StopCode, StopReason
 from edtest.signals import (
-    COL_DC_CURRENT_A, COL_DC_VOLTAGE_V, COL_DEMAND_SPEED_KMH, COL_MEAS_SPEED_KMH, COL_SOC,
+    COL_DC_CURRENT_A,
+    COL_DC_VOLTAGE_V,
+    COL_DEMAND_SPEED_KMH,
+    COL_MEAS_SPEED_KMH,
+    COL_SOC,
 )
 
 
