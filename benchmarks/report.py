@@ -12,8 +12,9 @@ so they follow the last one), the render time (wall and CPU), the peak memory, t
 every file; the last line is one JSON object with ``render_wall_s`` and ``peak_rss_mb``.
 
 Memory: ``peak_rss_mb`` is the process's peak resident set while ``write_run_folder`` runs
-(the high-water mark is reset just before it, via ``/proc/self/clear_refs``), which includes
-the run record the caller holds (0.85 GB of float64 for the CCBC depletion run today);
+(the high-water mark is reset just before it, via ``/proc/self/clear_refs``). The real run
+streams into its run folder as the main job's does, so its record is on disk (edtest.table)
+and the report goes into that folder; a ``--synthetic`` record is in memory (0.88 GB);
 ``report_added_mb`` is that peak minus the resident set before the call: what writing the
 folder itself costs.
 """
@@ -29,21 +30,33 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 REPO = Path(__file__).resolve().parents[1]
 TARGET_S = 5.0  # write_run_folder of the depletion run, wall, this machine
 TARGET_MB = 600.0  # peak resident memory
 
 
-def real_run(plan_path: Path):
-    """(record, metrics, results, plan) of the plan run as the main job runs it (no report)."""
+def real_run(plan_path: Path, root: Path):
+    """(record, metrics, results, plan) of the plan run as the main job runs it, streamed into
+    its run folder under ``root`` (the record then reads its channels from there,
+    edtest.table), without the report."""
+    from edtest import livefolder
     from edtest.plan import load_plan
-    from edtest.session import BenchOptions, execute_plan
+    from edtest.session import BenchOptions, PlanRun, check_and_measure, run_on_bench
 
     plan = load_plan(plan_path)
-    run = execute_plan(plan, None, bench=BenchOptions("sim"), report_root=None)
-    if run.error is not None:
-        raise run.error
-    return run.record, run.metrics, run.results, plan
+    bench = BenchOptions("sim")
+    folder, stream = livefolder.start(plan, None, bench, root)
+    setup = plan.to_setup(None)
+    run = PlanRun(plan, None, bench)
+    try:
+        run.record = run_on_bench(bench, setup, meta=plan.meta(None), progress=None,
+                                  stream=stream)
+    finally:
+        livefolder.close_stream(stream)
+    check_and_measure(run, setup)
+    return run.record, run.metrics, run.results, plan, folder
 
 
 def _rss_mb() -> tuple[float, float]:
@@ -82,29 +95,32 @@ def main(argv: list[str] | None = None) -> int:
     from edtest.report import write_run_folder
 
     source = "synthetic"
+    out_root = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="edtest-bench-"))
+    out_root.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    name = None
     if not args.synthetic:
-        try:
-            record, metrics, results, plan = real_run(Path(args.plan))
-            source = f"real run of {Path(args.plan).name} on the simulated bench"
-        except ImportError as exc:
-            print(f"real pipeline not available ({exc}); using a synthetic record")
-            record, metrics, results, plan = synthetic_run(args.cycles)
+        record, metrics, results, plan, run_folder = real_run(Path(args.plan), out_root)
+        name = run_folder.name  # the report goes into the run's own folder, as the main job's
+        source = f"real run of {Path(args.plan).name} on the simulated bench, streamed"
     else:
         record, metrics, results, plan = synthetic_run(args.cycles)
     prep_s = time.perf_counter() - t0
+    in_memory = isinstance(record.data, np.ndarray)
+    record_mb = record.n_steps * record.data.shape[1] * 8 / 1e6
     print(f"record: {source}: {record.n_steps} steps x {record.data.shape[1]} channels "
-          f"({record.data.nbytes / 1e6:.0f} MB), {record.cycles_completed} cycles, "
-          f"stop: {record.stop.message} (prepared in {prep_s:.1f} s)")
+          f"({record_mb:.0f} MB as float64, {'in memory' if in_memory else 'on disk'}), "
+          f"{record.cycles_completed} cycles, stop: {record.stop.message} "
+          f"(prepared in {prep_s:.1f} s)")
 
-    out_root = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="edtest-bench-"))
     try:
         reset = _reset_peak()
         rss0, _ = _rss_mb()
         c0, w0 = time.process_time(), time.perf_counter()
         folder = write_run_folder(
             record, metrics, results, plan_path=plan.path if plan else None,
-            plan_text=plan.text if plan else "title: synthetic benchmark\n", out_root=out_root)
+            plan_text=plan.text if plan else "title: synthetic benchmark\n", out_root=out_root,
+            name=name)
         wall_s, cpu_s = time.perf_counter() - w0, time.process_time() - c0
         _, peak = _rss_mb()
         summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
@@ -132,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
               f"<= {TARGET_MB:g} MB" + ("" if reset else " (peak not reset: whole-process peak)"))
         result = {
             "source": source, "n_steps": record.n_steps, "n_channels": int(record.data.shape[1]),
-            "record_mb": round(record.data.nbytes / 1e6, 1),
+            "record_mb": round(record_mb, 1), "record_in_memory": in_memory,
             "pdf_pages": pages, "render_wall_s": round(wall_s, 3), "render_cpu_s": round(cpu_s, 3),
             "steps_s": steps, "peak_rss_mb": round(peak, 1), "rss_before_mb": round(rss0, 1),
             "report_added_mb": round(peak - rss0, 1), "target_s": TARGET_S,
