@@ -26,6 +26,7 @@ from __future__ import annotations
 import os
 import tempfile
 from collections import OrderedDict
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -176,11 +177,15 @@ class ChannelFiles:
             self._cache.popitem(last=False)
         return out
 
-    def rows(self, start: int, stop: int) -> np.ndarray:
-        """Rows ``start:stop`` of every channel, float64 [rows, N_CHANNELS] (a new array)."""
+    def rows(self, start: int, stop: int, channels: Iterable[int] | None = None) -> np.ndarray:
+        """Rows ``start:stop``, float64 [rows, N_CHANNELS] (a new array): every channel, or only
+        ``channels`` read (the others NaN; a compiled pass that reads a few columns of the rows
+        needs no more)."""
         start, stop, _ = slice(start, stop).indices(self.n_rows)
-        out = np.empty((max(stop - start, 0), N_CHANNELS), dtype=np.float64)
-        for c in range(N_CHANNELS):
+        shape = (max(stop - start, 0), N_CHANNELS)
+        wanted = range(N_CHANNELS) if channels is None else sorted(set(channels))
+        out = np.empty(shape) if channels is None else np.full(shape, np.nan)
+        for c in wanted:
             out[:, c] = self._read(c, start, max(stop, start))
         return out
 

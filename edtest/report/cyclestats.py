@@ -159,6 +159,11 @@ def cycle_stats(record: RunRecord) -> CycleStats:
     )
 
 
+#: The channels :func:`_row_pass` reads (the others of a block read from disk stay NaN).
+_ROW_PASS_CHANNELS = (COL_DC_POWER_W, COL_MEAS_SPEED_KMH, COL_DEMAND_SPEED_KMH, COL_MEAS_TORQUE_NM,
+                      COL_DEMAND_TORQUE_NM, COL_STATUS_BITS, COL_WINDING_TEMP_C,
+                      COL_INVERTER_TEMP_C)
+
 #: Rows of a streamed run's record (:mod:`edtest.table`) read per block of whole cycles: 42 MB.
 BLOCK_ROWS = 1 << 18
 
@@ -182,7 +187,7 @@ def _row_pass_in_blocks(d: ChannelFiles, starts: np.ndarray, stops: np.ndarray, 
             c1 += 1
         a, b = max(int(starts[c0]) - ctx, 0), min(int(stops[c1 - 1]) + ctx, n)
         part = np.full(6, np.nan)
-        _row_pass(d.rows(a, b), starts[c0:c1] - a, stops[c0:c1] - a, half, BAND_KMH, dt, k,
+        _row_pass(d.rows(a, b, _ROW_PASS_CHANNELS), starts[c0:c1] - a, stops[c0:c1] - a, half, BAND_KMH, dt, k,
                   STEP_NM, acc[c0:c1], part)
         if np.isfinite(part[1]) and part[0] > best:
             best, best_i = float(part[0]), float(part[1]) + a

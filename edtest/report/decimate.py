@@ -87,7 +87,7 @@ def envelope_indices(data: RecordData, n_buckets: int = DEFAULT_BUCKETS,
     step = max(1, BLOCK_ROWS // size) * size
     out[0, :] = 0
     for a in range(0, n, step):
-        block = data.rows(a, min(a + step, n))
+        block = data.rows(a, min(a + step, n), cols.tolist())  # only the channels drawn
         part = np.empty((2 * (-(-block.shape[0] // size)) + 2, cols.size), np.int64)
         _envelope_kernel(block, cols.astype(np.int64), size, part)
         row = 1 + 2 * (a // size)
