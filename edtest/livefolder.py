@@ -65,8 +65,9 @@ def finished(folder: Path, record: RunRecord) -> None:
 
 
 def close_stream(stream: RunStream) -> str:
-    """Close a run's stream; "" or, when the writer failed (a full disk), what went wrong: the
-    run itself goes on and keeps its record in memory, so this never raises."""
+    """Close a run's stream (again: a no-op); "" or, when the writer failed (a full disk), what
+    went wrong, for the record's extras: this never raises (a run whose writer failed mid-run
+    has stopped already, edtest.run.loop)."""
     try:
         stream.close()
     except Exception as error:  # noqa: BLE001 - reported in the record's extras, never hidden

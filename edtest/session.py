@@ -8,6 +8,8 @@ pytest's collection, items, exit codes and terminal output.
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
 from collections.abc import Callable
 from contextlib import nullcontext
 from dataclasses import dataclass, field
@@ -158,26 +160,29 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
     setup = plan.to_setup(system)
     # one staging folder per process: parallel sessions (pytest -n) never remove another's
     staging = None if report_root is None else report_root / f"can-logs-{os.getpid()}"
-    folder = stream = None
-    if report_root is not None:  # the run folder first: the run streams its data into it
-        folder, stream = livefolder.start(plan, system, bench, report_root, recording)
+    # The run folder first: the run streams its data into it, and its record is read back from
+    # there (edtest.table), never the whole run in memory. Without a report (--no-report) the
+    # folder is a scratch one, dropped once the run has ended (the record keeps its own file).
+    scratch = None if report_root is not None else Path(tempfile.mkdtemp(prefix="edtest-run-"))
+    root = report_root if report_root is not None else scratch
+    assert root is not None
+    folder, stream = livefolder.start(plan, system, bench, root, recording)
     stream_error = ""
     try:
         record = run_on_bench(bench, setup, meta=plan.meta(system), progress=progress,
                               log_dir=staging, stream=stream)
         run.record = record
     except BenchConnectionError:
-        if folder is not None and stream is not None:
-            livefolder.close_stream(stream)
-            livefolder.remove_unstarted(folder)
-            stream = None
+        livefolder.close_stream(stream)
+        livefolder.remove_unstarted(folder)
         raise
     except (Exception, KeyboardInterrupt) as error:  # noqa: BLE001 - kept, so the checks fail
         run.error = error if isinstance(error, Exception) else RunAborted(_signal_text(error))
         return run
     finally:
-        if stream is not None:
-            stream_error = livefolder.close_stream(stream)
+        stream_error = livefolder.close_stream(stream)  # closing twice is a no-op
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
     if stream_error:  # the run's own record is whole: the report says what the stream lost
         record.extras["stream_error"] = stream_error
     record.meta["full_precision"] = recording.full_precision
@@ -188,7 +193,7 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
                                f"(the run itself ended: {record.stop.message})")
         _mark_aborted(run, interrupt, "metrics")
         return run
-    if folder is None:
+    if scratch is not None:
         run.report_error = "not written (--no-report)"
     else:
         with _phase(progress, "report"):

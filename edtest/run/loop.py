@@ -10,7 +10,7 @@ Two recordings, chosen when the run is built:
 - :class:`StreamedRecording`, for a run that streams to its folder (every plan run with a report):
   only the chunk being driven is in memory; the sink copies it to the stream, and the record is
   read back from the folder afterwards (:mod:`edtest.table`). A 15-hour run costs one chunk.
-- :class:`Recording`, for a run without a folder (unit tests, ``--no-report``): every row in one
+- :class:`Recording`, for a run without a stream (``run_test`` in unit tests): every row in one
   float64 array, column-major (each channel contiguous), so that every later reader takes a
   channel as a view. A whole CCBC depletion (5.5 M steps of 10 ms) is 0.88 GB that way; float64
   keeps the time column exact (float32 would round 30 000 s to 2 ms).
