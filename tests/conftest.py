@@ -25,3 +25,9 @@ for _info in pkgutil.walk_packages(edtest.__path__, "edtest."):
         importlib.import_module(_info.name)
 
 numba.njit(lambda x: x + 1.0)(1.0)  # numba loads its typing registry (numba.np.polynomial, …) now
+
+# Extensions that register types once per process and that the report loads lazily (the
+# efficiency map's contours: contourpy, "type FillType is already registered" on a re-import)
+import contourpy  # noqa: E402,F401
+import matplotlib.contour  # noqa: E402,F401
+import matplotlib.pyplot  # noqa: E402,F401
