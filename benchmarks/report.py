@@ -43,6 +43,7 @@ def real_run(plan_path: Path, root: Path):
     edtest.table), without the report."""
     from edtest import livefolder
     from edtest.plan import load_plan
+    from edtest.run.stream import close_stream
     from edtest.session import BenchOptions, PlanRun, check_and_measure, run_on_bench
 
     plan = load_plan(plan_path)
@@ -54,7 +55,7 @@ def real_run(plan_path: Path, root: Path):
         run.record = run_on_bench(bench, setup, meta=plan.meta(None), progress=None,
                                   stream=stream)
     finally:
-        livefolder.close_stream(stream)
+        close_stream(stream)
     check_and_measure(run, setup)
     return run.record, run.metrics, run.results, plan, folder
 

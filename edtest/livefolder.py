@@ -1,8 +1,8 @@
 """A run folder while its run goes: created, streamed into, then finished or removed.
 
 ``start`` creates the folder of a plan run before its first step and opens the stream
-(:mod:`edtest.run.stream`) and the journal (:mod:`edtest.run.journal`) in it; ``close_stream``
-closes the stream without raising; ``finished`` drops the streamed segments once a normally ended
+(:mod:`edtest.run.stream`, whose ``close_stream`` closes it without raising) and the journal
+(:mod:`edtest.run.journal`) in it; ``finished`` drops the streamed segments once a normally ended
 run's final data files are written (they hold the same rows); ``remove_unstarted`` removes the
 folder of a run whose bench never opened. The session (:mod:`edtest.session`) and the run folder's
 report and resume (:mod:`edtest.runfolder`) both use these; this module knows neither.
@@ -62,17 +62,6 @@ def finished(folder: Path, record: RunRecord) -> None:
     if record.stop.code.completed and (folder / "signals.parquet").is_file():
         for path in folder.glob(SEGMENT_GLOB):
             path.unlink()
-
-
-def close_stream(stream: RunStream) -> str:
-    """Close a run's stream (again: a no-op); "" or, when the writer failed (a full disk), what
-    went wrong, for the record's extras: this never raises (a run whose writer failed mid-run
-    has stopped already, edtest.run.loop)."""
-    try:
-        stream.close()
-    except Exception as error:  # noqa: BLE001 - reported in the record's extras, never hidden
-        return f"the streamed recording of {stream.folder} failed: {type(error).__name__}: {error}"
-    return ""
 
 
 def remove_unstarted(folder: Path) -> None:

@@ -18,10 +18,17 @@ from typing import Any
 import numpy as np
 
 from edtest.errors import EdtestError, InputError
-from edtest.livefolder import close_stream, finished
+from edtest.livefolder import finished
 from edtest.record import STOP_TEXT, RunRecord, StopCode, StopReason
 from edtest.run import journal as jr
-from edtest.run.stream import FLUSH_S, SEGMENT_GLOB, RunStream, stream_dtypes, unpack_recording
+from edtest.run.stream import (
+    FLUSH_S,
+    SEGMENT_GLOB,
+    RunStream,
+    close_stream,
+    stream_dtypes,
+    unpack_recording,
+)
 from edtest.table import ChannelFiles, ChannelWriter
 
 
@@ -196,8 +203,7 @@ def resume_folder(folder: Path, *, bench_spec: str | None = None, pdf: bool = Tr
     meta = dict(meta_entry["meta"]) if meta_entry else plan.meta(system)
     rows_total = max(int(entries[-1].get("rows", 0)), max(
         (int(e.get("rows", 0)) for e in entries), default=0))
-    recorded = point.rows.n_rows if isinstance(point.rows, ChannelFiles) else len(point.rows)
-    recorded = max(recorded, unpack_recording(folder, entries)[0].n_rows)
+    recorded = point.recorded_rows
     dt = float(head["dt_s"])
     stream = RunStream(folder, dt, first_row=point.rows.shape[0],
                        flush_s=float(head.get("flush_s", FLUSH_S)),

@@ -147,7 +147,7 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
                   pdf: bool, progress: ProgressFn | None,
                   recording: StreamOptions | None) -> PlanRun:
     from edtest import livefolder
-    from edtest.run.stream import StreamOptions
+    from edtest.run.stream import StreamOptions, close_stream
 
     recording = recording or StreamOptions()
     run = PlanRun(plan, system, bench)
@@ -173,14 +173,14 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
                               log_dir=staging, stream=stream)
         run.record = record
     except BenchConnectionError:
-        livefolder.close_stream(stream)
+        close_stream(stream)
         livefolder.remove_unstarted(folder)
         raise
     except (Exception, KeyboardInterrupt) as error:  # noqa: BLE001 - kept, so the checks fail
         run.error = error if isinstance(error, Exception) else RunAborted(_signal_text(error))
         return run
     finally:
-        stream_error = livefolder.close_stream(stream)  # closing twice is a no-op
+        stream_error = close_stream(stream)  # closing twice is a no-op
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
     if stream_error:  # the run's own record is whole: the report says what the stream lost

@@ -10,8 +10,8 @@ import pytest
 
 from edtest.errors import EdtestError, InputError
 from edtest.plan import load_plan
-from edtest.run import journal as jr
 from edtest.record import StopCode
+from edtest.run import journal as jr
 from edtest.run.stream import read_recording, read_segment
 from edtest.runfolder import record_from_folder, report_folder, resume_folder
 from edtest.session import BenchOptions, execute_plan
@@ -159,8 +159,8 @@ def test_report_of_a_folder_without_a_journal_is_one_clear_line(tmp_path):
 
 
 def test_a_failing_stream_writer_never_stalls_or_breaks_the_run(tmp_path, monkeypatch):
-    from edtest.livefolder import close_stream
     from edtest.run import stream as st
+    from edtest.run.stream import close_stream
 
     monkeypatch.setattr(st, "MAX_PENDING_BYTES", 1000)
     s = st.RunStream(tmp_path, 0.01)

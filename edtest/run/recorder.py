@@ -59,12 +59,15 @@ class ResumePoint:
         The ``cycle`` journal entry (see :mod:`edtest.run.journal`).
     torque_step
         The torque-step test's arrays of the first session, if it ran one.
+    recorded_rows
+        Rows the folder holds in all (those driven after the last completed cycle included).
     """
 
     rows: RecordData
     cycle: dict[str, Any]
     torque_step: dict[str, Any] | None = None
     extras: dict[str, Any] = field(default_factory=dict)
+    recorded_rows: int = 0
 
     @property
     def next_cycle(self) -> int:
@@ -104,4 +107,4 @@ def resume_point(folder: Path, entries: list[dict[str, Any]] | None = None) -> R
     ts = jr.last(entries, "torque_step")
     torque = None if ts is None else {k: (np.asarray(v) if isinstance(v, list) else v)
                                       for k, v in ts["extras"].items()}
-    return ResumePoint(rows.head(n), cycle, torque)
+    return ResumePoint(rows.head(n), cycle, torque, recorded_rows=rows.shape[0])

@@ -41,9 +41,8 @@ from edtest.record import RecordData, RunRecord, StopCode, StopReason
 from edtest.run.block import run_phase
 from edtest.run.loop import Progress, Recording, StreamedRecording, drive_cycles, initial_recording
 from edtest.run.recorder import ResumePoint, StreamSink
-from edtest.run.stream import RunStream, unpack_recording
+from edtest.run.stream import RunStream, close_stream, unpack_recording
 from edtest.signals import COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM, COL_TIME_S, N_CHANNELS
-from edtest.table import ChannelFiles
 from edtest.vectors import MEAS_TORQUE_NM
 from edtest.vehicle import compute_demand, vehicle_speed_kmh
 
@@ -265,21 +264,12 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
     record_meta["wall_s"] = wall
     if data is None:  # streamed: the record reads its channels back from the run folder
         assert stream is not None
-        data, extras = _streamed_rows(stream, extras)
+        failed = close_stream(stream)  # the rows the writer wrote are kept
+        if failed:
+            extras["stream_error"] = failed
+        data, _ = unpack_recording(stream.folder)
     return RunRecord(setup=setup, data=data, dt_s=setup.control.dt_s, stop=stop,
                      cycles_completed=done, meta=record_meta, extras=extras)
-
-
-def _streamed_rows(stream: RunStream, extras: dict[str, Any]) -> tuple[ChannelFiles, dict[str, Any]]:
-    """The rows of a streamed run, read back from its folder once the stream is closed (a failed
-    writer is named in the extras as ``stream_error``: the rows it wrote are kept)."""
-    try:
-        stream.close()
-    except Exception as error:  # noqa: BLE001 - reported with the record, never hidden
-        extras["stream_error"] = (f"the streamed recording of {stream.folder} failed: "
-                                  f"{type(error).__name__}: {error}")
-    data, _ = unpack_recording(stream.folder)
-    return data, extras
 
 
 def summary(record: RunRecord) -> dict[str, float]:

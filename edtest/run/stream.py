@@ -186,6 +186,17 @@ class RunStream:
                         return
 
 
+def close_stream(stream: RunStream) -> str:
+    """Close a run's stream (again: a no-op); "" or, when the writer failed (a full disk), what
+    went wrong, for the record's extras: this never raises (a run whose writer failed mid-run
+    has stopped already, edtest.run.loop)."""
+    try:
+        stream.close()
+    except Exception as error:  # noqa: BLE001 - reported in the record's extras, never hidden
+        return f"the streamed recording of {stream.folder} failed: {type(error).__name__}: {error}"
+    return ""
+
+
 def _sync(f: Any) -> None:
     f.flush()
     os.fsync(f.fileno())
