@@ -74,7 +74,7 @@ class Columns:
         self.record = record
         data = record.data
         # a streamed run's channel files (edtest.table) read a channel when asked and keep the
-        # last few: nothing is gathered or kept here, so the metrics hold a few channels at once
+        # last one: nothing is gathered or kept here, so the metrics hold a few channels at once
         self._files = data if isinstance(data, ChannelFiles) else None
         self._cache: dict[int, np.ndarray] = {} if self._files is not None else \
             gather(data, list(prefetch))  # type: ignore[arg-type]

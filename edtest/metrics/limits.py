@@ -84,10 +84,11 @@ def peaks(record: RunRecord, columns: Columns | None = None) -> Peaks:
         return float(values.min()), float(values.max())
 
     (i_lo, i_hi), (u_lo, u_hi) = lo_hi(COL_DC_CURRENT_A), lo_hi(COL_DC_VOLTAGE_V)
-    (p_lo, p_hi), n_hi = lo_hi(COL_DC_POWER_W), lo_hi(COL_MEAS_SPEED_RPM)[1]
-    t_lo, t_hi = lo_hi(COL_MEAS_TORQUE_NM)
-    torque_x_rpm = column(record, COL_MEAS_TORQUE_NM, columns) * column(
-        record, COL_MEAS_SPEED_RPM, columns)
+    p_lo, p_hi = lo_hi(COL_DC_POWER_W)
+    torque_nm = column(record, COL_MEAS_TORQUE_NM, columns)  # both read once, for their
+    speed_rpm = column(record, COL_MEAS_SPEED_RPM, columns)  # extremes and the shaft power
+    t_lo, t_hi, n_hi = float(torque_nm.min()), float(torque_nm.max()), float(speed_rpm.max())
+    torque_x_rpm = torque_nm * speed_rpm
     return Peaks(
         winding_temp_c=lo_hi(COL_WINDING_TEMP_C)[1],
         inverter_temp_c=lo_hi(COL_INVERTER_TEMP_C)[1],
