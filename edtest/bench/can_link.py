@@ -144,15 +144,15 @@ class CanLink(Bench):
         run = cmd[CMD_ENABLE] > 0.5
         return {
             "emergency_stop": "clear",
-            "speed_cmd_rpm": float(cmd[CMD_SPEED_RPM]),
+            "cmd_speed_rpm": float(cmd[CMD_SPEED_RPM]),
             "dyno_ramp_rate_rpm_per_s": self.profile.safe_stop.dyno_ramp_rate_rpm_per_s,
             "dyno_mode": "run" if run else "idle",
-            "torque_cmd_nm": float(cmd[CMD_TORQUE_NM]) if run else 0.0,
+            "cmd_torque_nm": float(cmd[CMD_TORQUE_NM]) if run else 0.0,
             "eds_mode": "run" if run else "idle",
-            "bat_voltage_cmd_v": float(cmd[CMD_BAT_VOLTAGE_V]),
-            "bat_resistance_cmd_ohm": float(cmd[CMD_BAT_RESISTANCE_OHM]),
-            "bat_max_discharge_cmd_a": float(cmd[CMD_BAT_MAX_DISCHARGE_A]),
-            "bat_max_charge_cmd_a": float(cmd[CMD_BAT_MAX_CHARGE_A]),
+            "cmd_bat_voltage_v": float(cmd[CMD_BAT_VOLTAGE_V]),
+            "cmd_bat_resistance_ohm": float(cmd[CMD_BAT_RESISTANCE_OHM]),
+            "cmd_bat_max_discharge_a": float(cmd[CMD_BAT_MAX_DISCHARGE_A]),
+            "cmd_bat_max_charge_a": float(cmd[CMD_BAT_MAX_CHARGE_A]),
             "bat_mode": "run",
         }
 

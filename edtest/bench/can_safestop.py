@@ -59,10 +59,10 @@ class CanSafeStop(CanLink):
         ramp = seq.phase == "ramp"
         values = self._command_values(self._last_cmd)
         values.update({
-            "speed_cmd_rpm": seq.setpoint_rpm(self.now_s()) if ramp else 0.0,
+            "cmd_speed_rpm": seq.setpoint_rpm(self.now_s()) if ramp else 0.0,
             "dyno_mode": "ramp_down" if ramp else "idle",
-            "torque_cmd_nm": 0.0, "eds_mode": "idle",
-            "bat_max_discharge_cmd_a": 0.0, "bat_max_charge_cmd_a": 0.0,
+            "cmd_torque_nm": 0.0, "eds_mode": "idle",
+            "cmd_bat_max_discharge_a": 0.0, "cmd_bat_max_charge_a": 0.0,
             "bat_mode": "run" if ramp else "idle",
             "emergency_stop": "stop" if seq.estopped else "clear",
         })

@@ -35,36 +35,36 @@ commands:
     alive_counter: DynoCmd_AliveCounter
     checksum: {signal: DynoCmd_Checksum, algorithm: crc8_sae_j1850}
     signals:
-      speed_cmd_rpm: DynoCmd_SpeedSetpoint
+      cmd_speed_rpm: DynoCmd_SpeedSetpoint
       dyno_ramp_rate_rpm_per_s: DynoCmd_RampRate
       dyno_mode: {signal: DynoCmd_Mode, values: {idle: 0, run: 1, ramp_down: 2}}
   EdsCmd:
     alive_counter: EdsCmd_AliveCounter
     checksum: EdsCmd_Checksum
     signals:
-      torque_cmd_nm: EdsCmd_TorqueSetpoint
+      cmd_torque_nm: EdsCmd_TorqueSetpoint
       eds_mode: {signal: EdsCmd_Mode, values: {idle: 0, run: 1}}
   BsimCmd:
     alive_counter: BsimCmd_AliveCounter
     checksum: BsimCmd_Checksum
     signals:
-      bat_voltage_cmd_v: BsimCmd_VoltageSetpoint
-      bat_resistance_cmd_ohm: BsimCmd_Resistance
+      cmd_bat_voltage_v: BsimCmd_VoltageSetpoint
+      cmd_bat_resistance_ohm: BsimCmd_Resistance
       bat_mode: {signal: BsimCmd_Mode, values: {idle: 0, run: 1}}
   BsimLimits:
     alive_counter: BsimLimits_AliveCounter
     checksum: BsimLimits_Checksum
     signals:
-      bat_max_discharge_cmd_a: BsimLimits_MaxDischargeCurrent
-      bat_max_charge_cmd_a: BsimLimits_MaxChargeCurrent
+      cmd_bat_max_discharge_a: BsimLimits_MaxDischargeCurrent
+      cmd_bat_max_charge_a: BsimLimits_MaxChargeCurrent
 
 feedback:
   DynoFb:
     alive_counter: DynoFb_AliveCounter
     checksum: DynoFb_Checksum
     signals:
-      speed_rpm: DynoFb_Speed            # the torque flange: speed and torque of record
-      torque_nm: DynoFb_Torque
+      meas_speed_rpm: DynoFb_Speed       # the torque flange: speed and torque of record
+      meas_torque_nm: DynoFb_Torque
       dyno_mode_fb: {signal: DynoFb_Mode, values: {idle: 0, run: 1, ramp_down: 2}}
       dyno_fault: DynoFb_Fault
       dyno_limited: DynoFb_TorqueLimited

@@ -258,12 +258,12 @@ class BenchEmulator:
     def _plant_command(self) -> np.ndarray:
         v = self.values
         cmd = self._prepared.copy()
-        for key, index in (("bat_voltage_cmd_v", CMD_BAT_VOLTAGE_V), ("bat_resistance_cmd_ohm", CMD_BAT_RESISTANCE_OHM),
-                           ("bat_max_discharge_cmd_a", CMD_BAT_MAX_DISCHARGE_A),
-                           ("bat_max_charge_cmd_a", CMD_BAT_MAX_CHARGE_A)):
+        for key, index in (("cmd_bat_voltage_v", CMD_BAT_VOLTAGE_V), ("cmd_bat_resistance_ohm", CMD_BAT_RESISTANCE_OHM),
+                           ("cmd_bat_max_discharge_a", CMD_BAT_MAX_DISCHARGE_A),
+                           ("cmd_bat_max_charge_a", CMD_BAT_MAX_CHARGE_A)):
             if key in v:
                 cmd[index] = v[key]
-        dyno_mode = v.get("dyno_mode", "run" if "speed_cmd_rpm" in v else "idle")
+        dyno_mode = v.get("dyno_mode", "run" if "cmd_speed_rpm" in v else "idle")
         eds_run = v.get("eds_mode", "run") == "run"
         bat_run = v.get("bat_mode", "run") == "run"
         if "dyno" in self.faults:
@@ -278,9 +278,9 @@ class BenchEmulator:
             cmd[CMD_SPEED_RPM] = self._ramp_rpm
         else:
             self._ramp_rpm = None
-            cmd[CMD_SPEED_RPM] = float(v.get("speed_cmd_rpm", 0.0))
+            cmd[CMD_SPEED_RPM] = float(v.get("cmd_speed_rpm", 0.0))
         cmd[CMD_ENABLE] = 0.0 if dyno_mode == "idle" else 1.0
-        cmd[CMD_TORQUE_NM] = float(v.get("torque_cmd_nm", 0.0)) if eds_run and "eds" not in self.faults else 0.0
+        cmd[CMD_TORQUE_NM] = float(v.get("cmd_torque_nm", 0.0)) if eds_run and "eds" not in self.faults else 0.0
         if not bat_run or "bat" in self.faults:
             cmd[CMD_BAT_MAX_DISCHARGE_A] = cmd[CMD_BAT_MAX_CHARGE_A] = 0.0
         runaway = next((i for i in self.injections if i.kind == "runaway" and self.time_s >= i.at_s),

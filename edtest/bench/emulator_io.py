@@ -31,10 +31,10 @@ from edtest.vectors import (
 Device = Literal["dyno", "eds", "bat", "estop"]
 #: The device that receives each logical command signal.
 DEVICE_OF: dict[str, Device] = {
-    "speed_cmd_rpm": "dyno", "dyno_ramp_rate_rpm_per_s": "dyno", "dyno_mode": "dyno",
-    "torque_cmd_nm": "eds", "eds_mode": "eds",
-    "bat_voltage_cmd_v": "bat", "bat_resistance_cmd_ohm": "bat", "bat_max_discharge_cmd_a": "bat",
-    "bat_max_charge_cmd_a": "bat", "bat_mode": "bat", "emergency_stop": "estop",
+    "cmd_speed_rpm": "dyno", "dyno_ramp_rate_rpm_per_s": "dyno", "dyno_mode": "dyno",
+    "cmd_torque_nm": "eds", "eds_mode": "eds",
+    "cmd_bat_voltage_v": "bat", "cmd_bat_resistance_ohm": "bat", "cmd_bat_max_discharge_a": "bat",
+    "cmd_bat_max_charge_a": "bat", "bat_mode": "bat", "emergency_stop": "estop",
 }
 MODE_OF: dict[Device, str] = {"dyno": "dyno_mode", "eds": "eds_mode", "bat": "bat_mode"}
 
@@ -87,7 +87,7 @@ def feedback_values(meas: np.ndarray, values: dict[str, Any], faults_latched: di
     bat_on = v.get("bat_mode", "run") == "run" and "bat" not in faults_latched
     volts, amps = (m[MEAS_DC_VOLTAGE_V], m[MEAS_DC_CURRENT_A]) if bat_on else (0.0, 0.0)  # D3
     return {
-        "speed_rpm": m[MEAS_SPEED_RPM], "torque_nm": m[MEAS_TORQUE_NM],
+        "meas_speed_rpm": m[MEAS_SPEED_RPM], "meas_torque_nm": m[MEAS_TORQUE_NM],
         "eds_speed_rpm": m[MEAS_SPEED_RPM], "eds_torque_nm": m[MEAS_TORQUE_NM],
         "dc_voltage_v": volts, "dc_current_a": amps,
         "eds_dc_voltage_v": volts, "eds_dc_current_a": amps,

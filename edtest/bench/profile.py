@@ -2,7 +2,7 @@
 
 A lab with its own devices writes a profile (YAML) for its own DBC and runs the same plans without
 code changes. :func:`load_profile` reads it (pydantic, strict; every error one line
-``profile.yaml:12 commands.DynoCmd.signals.speed_cmd_rpm: ...`` as a
+``profile.yaml:12 commands.DynoCmd.signals.cmd_speed_rpm: ...`` as a
 :class:`~edtest.errors.ProfileError`), loads the DBC with cantools, checks every name against
 the DBC and returns a :class:`~edtest.bench.profile_model.BenchProfile` of ready
 :class:`~edtest.bench.codec.MessageCodec`: the schema is :mod:`~edtest.bench.profile_spec`, the
@@ -25,7 +25,7 @@ The format (see ``default_profile.yaml`` beside this module and ``docs/can.md``)
         alive_counter: DynoCmd_AliveCounter        # or {signal: ..., modulo: 16}
         checksum: DynoCmd_Checksum                 # or {signal: ..., algorithm: crc8_sae_j1850|xor8}
         signals:
-          speed_cmd_rpm: DynoCmd_SpeedSetpoint     # or {signal: ..., factor: 1, offset: 0}
+          cmd_speed_rpm: DynoCmd_SpeedSetpoint     # or {signal: ..., factor: 1, offset: 0}
           dyno_mode: {signal: DynoCmd_Mode, values: {idle: 0, run: 1, ramp_down: 2}}
         constants: {}                # fixed values for the message's other signals
     feedback:                        # messages the devices send

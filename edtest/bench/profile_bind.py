@@ -5,7 +5,8 @@ into a :class:`~edtest.bench.profile_model.BenchProfile`: it loads the DBC with 
 every message and signal name against it (a close name is suggested), maps each logical signal of
 :data:`LOGICAL_SIGNALS` with its scaling (``logical = factor * dbc + offset``, or the DBC's own
 unit when it is edtest's) and builds the :class:`~edtest.bench.codec.MessageCodec` of each
-message. Every problem is a :class:`~edtest.errors.ProfileError` with file, line and field.
+message. Every problem is a :class:`~edtest.errors.ProfileError` with file, line and field; a
+logical name renamed since (:data:`RENAMED`) names its new name.
 """
 
 from __future__ import annotations
@@ -39,19 +40,19 @@ class Logical:
 _L = Logical
 #: Every logical signal a profile can map; units are the ``CMD_*`` / ``MEAS_*`` units.
 LOGICAL_SIGNALS: dict[str, Logical] = {s.name: s for s in (
-    _L("speed_cmd_rpm", "command", "rpm", True),
+    _L("cmd_speed_rpm", "command", "rpm", True),
     _L("dyno_ramp_rate_rpm_per_s", "command", "rpm/s", False),
     _L("dyno_mode", "command", "", False, ("idle", "run", "ramp_down")),
-    _L("torque_cmd_nm", "command", "Nm", True),
+    _L("cmd_torque_nm", "command", "Nm", True),
     _L("eds_mode", "command", "", False, ("idle", "run")),
-    _L("bat_voltage_cmd_v", "command", "V", True),
-    _L("bat_resistance_cmd_ohm", "command", "Ohm", True),
-    _L("bat_max_discharge_cmd_a", "command", "A", True),
-    _L("bat_max_charge_cmd_a", "command", "A", True),
+    _L("cmd_bat_voltage_v", "command", "V", True),
+    _L("cmd_bat_resistance_ohm", "command", "Ohm", True),
+    _L("cmd_bat_max_discharge_a", "command", "A", True),
+    _L("cmd_bat_max_charge_a", "command", "A", True),
     _L("bat_mode", "command", "", False, ("idle", "run")),
     _L("emergency_stop", "command", "", False, ("clear", "stop")),
-    _L("speed_rpm", "feedback", "rpm", True),
-    _L("torque_nm", "feedback", "Nm", True),
+    _L("meas_speed_rpm", "feedback", "rpm", True),
+    _L("meas_torque_nm", "feedback", "Nm", True),
     _L("dc_voltage_v", "feedback", "V", True),
     _L("dc_current_a", "feedback", "A", True),
     _L("winding_temp_c", "feedback", "degC", True),
@@ -72,6 +73,20 @@ LOGICAL_SIGNALS: dict[str, Logical] = {s.name: s for s in (
     _L("bat_mode_fb", "feedback", "", False, ("idle", "run")),
 )}
 del _L
+
+#: Logical signals renamed to their recorded channel's name (one name per quantity; the vector
+#: index is the upper-case form: ``cmd_speed_rpm`` <-> ``CMD_SPEED_RPM``): old name -> new name.
+#: A profile that still uses an old name gets one line naming the new one.
+RENAMED: dict[str, str] = {
+    "speed_cmd_rpm": "cmd_speed_rpm",
+    "torque_cmd_nm": "cmd_torque_nm",
+    "bat_voltage_cmd_v": "cmd_bat_voltage_v",
+    "bat_resistance_cmd_ohm": "cmd_bat_resistance_ohm",
+    "bat_max_discharge_cmd_a": "cmd_bat_max_discharge_a",
+    "bat_max_charge_cmd_a": "cmd_bat_max_charge_a",
+    "speed_rpm": "meas_speed_rpm",
+    "torque_nm": "meas_torque_nm",
+}
 
 # DBC unit spellings accepted as edtest's unit when a profile gives no scaling.
 _UNIT_SPELLINGS = {
@@ -194,6 +209,9 @@ class _Binder:
         for logical_name, sspec in ms.signals.items():
             where = at + ("signals", logical_name)
             logical = LOGICAL_SIGNALS.get(logical_name)
+            if logical is None and logical_name in RENAMED:
+                raise self.error(where, f"renamed to {RENAMED[logical_name]!r} (one name per quantity, "
+                                 "as the recorded channel)")
             if logical is None or logical.direction != direction:
                 known = [n for n, s in LOGICAL_SIGNALS.items() if s.direction == direction]
                 raise self.error(where, f"unknown {direction} signal {logical_name!r}"

@@ -101,18 +101,18 @@ class SafeStopSequence:
         Bench time of the start, s.
     meas
         The newest measurement vector (``MEAS_*``) at the start.
-    last_speed_cmd_rpm
+    last_cmd_speed_rpm
         The last speed command: the ramp's start when the measured speed is not finite.
     """
 
     def __init__(self, rules: StopRules, reason: str, t_s: float, meas: np.ndarray,
-                 last_speed_cmd_rpm: float) -> None:
+                 last_cmd_speed_rpm: float) -> None:
         self.rules = rules
         self.reason = reason
         self.t0_s = t_s
         speed = float(meas[MEAS_SPEED_RPM])
         self.from_measured = math.isfinite(speed)  # the newest measured value, even if late
-        start = speed if self.from_measured else last_speed_cmd_rpm
+        start = speed if self.from_measured else last_cmd_speed_rpm
         if not math.isfinite(start):
             start = 0.0
         self.from_rpm = start

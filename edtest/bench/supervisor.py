@@ -61,8 +61,8 @@ from edtest.vectors import (
 
 #: Logical feedback value -> measurement vector index.
 MEAS_OF = {
-    "speed_rpm": MEAS_SPEED_RPM,
-    "torque_nm": MEAS_TORQUE_NM,
+    "meas_speed_rpm": MEAS_SPEED_RPM,
+    "meas_torque_nm": MEAS_TORQUE_NM,
     "dc_voltage_v": MEAS_DC_VOLTAGE_V,
     "dc_current_a": MEAS_DC_CURRENT_A,
     "winding_temp_c": MEAS_WINDING_TEMP_C,

@@ -80,7 +80,7 @@ def judge_devices(j: Judge) -> None:
     echo_latency(j, "eds", "speed", "run", sp.echo_s)
     n_set = cmd["speed_rpm"]
     tol = sp.speed_tol_rpm + 0.02 * abs(n_set)
-    t = first_time(series(j.frames("speed"), "speed_rpm"), lambda v: abs(v - n_set) <= tol, j.t0("speed"))
+    t = first_time(series(j.frames("speed"), "meas_speed_rpm"), lambda v: abs(v - n_set) <= tol, j.t0("speed"))
     j.add(
         "D1",
         "SpeedControl: speed at the set-point",
@@ -92,7 +92,7 @@ def judge_devices(j: Judge) -> None:
     t_set = cmd["torque_nm"]
     ttol = sp.torque_tol_nm + 0.05 * abs(t_set)
     t = first_time(
-        series(j.frames("torque"), "torque_nm"), lambda v: abs(v - t_set) <= ttol, j.t0("torque")
+        series(j.frames("torque"), "meas_torque_nm"), lambda v: abs(v - t_set) <= ttol, j.t0("torque")
     )
     j.add(
         "D2",
@@ -104,7 +104,7 @@ def judge_devices(j: Judge) -> None:
     )
     echo_latency(j, "eds", "standby", "idle", sp.echo_s)
     t = first_time(
-        series(j.frames("standby"), "torque_nm"), lambda v: abs(v) <= sp.standby_torque_nm, j.t0("standby")
+        series(j.frames("standby"), "meas_torque_nm"), lambda v: abs(v) <= sp.standby_torque_nm, j.t0("standby")
     )
     j.add(
         "D2",
@@ -117,7 +117,7 @@ def judge_devices(j: Judge) -> None:
     # DYNO RampDown from the measured speed, set-point ignored (D1)
     if "ramp_down" in j.profile.states("dyno_mode"):
         echo_latency(j, "dyno", "ramp_down", "ramp_down", sp.echo_s)
-        speeds = series(j.frames("ramp_down"), "speed_rpm")
+        speeds = series(j.frames("ramp_down"), "meas_speed_rpm")
         n0 = abs(speeds[0][1]) if speeds else math.nan
         limit = n0 / cmd["ramp_rate"] + sp.ramp_margin_s
         t = first_time(speeds, lambda v: abs(v) <= sp.standstill_rpm, j.t0("ramp_down"))

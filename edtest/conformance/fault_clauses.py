@@ -51,7 +51,7 @@ def judge_faults(j: Judge) -> None:
             j.resettable(device),
         )
     # the dynamometer ramps to standstill from its measured speed at the last RampRate
-    speeds = series(lost, "speed_rpm")
+    speeds = series(lost, "meas_speed_rpm")
     n0 = abs(speeds[0][1]) if speeds else math.nan
     limit = sp.watchdog_s + sp.watchdog_react_s + n0 / j.cmd["ramp_rate"] + sp.ramp_margin_s
     t = first_time(speeds, lambda v: abs(v) <= sp.standstill_rpm, t_lost)
@@ -66,7 +66,7 @@ def judge_faults(j: Judge) -> None:
     # zero torque: the flange also carries the torque that decelerates the rotor, so it is
     # judged once the dynamometer is at standstill (the last 0.2 s of the loss)
     end = [
-        abs(v) for _, v in series(j.frames("lost", j.trace.phases["lost"][1] - t_lost - 0.2), "torque_nm")
+        abs(v) for _, v in series(j.frames("lost", j.trace.phases["lost"][1] - t_lost - 0.2), "meas_torque_nm")
     ]
     j.add(
         "D8",
@@ -93,7 +93,7 @@ def judge_faults(j: Judge) -> None:
         if device == "dyno":
             j.add(
                 "D7",
-                f"a {j.profile.message_for('speed_cmd_rpm').name} frame with a bad checksum "
+                f"a {j.profile.message_for('cmd_speed_rpm').name} frame with a bad checksum "
                 "latches the fault flag",
                 "DYNO",
                 not math.isnan(t) and t <= sp.bad_frame_react_s,

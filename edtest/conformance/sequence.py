@@ -68,35 +68,35 @@ def sequence(
     it the ramp phase commands SpeedControl at 0 rpm and D1's RampDown clause is not judged).
     """
     base = {
-        "speed_cmd_rpm": 0.0,
+        "cmd_speed_rpm": 0.0,
         "dyno_ramp_rate_rpm_per_s": ramp_rate_rpm_per_s,
         "dyno_mode": "idle",
-        "torque_cmd_nm": 0.0,
+        "cmd_torque_nm": 0.0,
         "eds_mode": "idle",
-        "bat_voltage_cmd_v": ocv_v,
-        "bat_resistance_cmd_ohm": resistance_ohm,
-        "bat_max_discharge_cmd_a": current_a,
-        "bat_max_charge_cmd_a": current_a,
+        "cmd_bat_voltage_v": ocv_v,
+        "cmd_bat_resistance_ohm": resistance_ohm,
+        "cmd_bat_max_discharge_a": current_a,
+        "cmd_bat_max_charge_a": current_a,
         "bat_mode": "idle",
     }
 
     def v(**kw: Any) -> dict[str, Any]:
         return {**base, **kw}
 
-    bat, spd = {"bat_mode": "run"}, {"dyno_mode": "run", "speed_cmd_rpm": speed_rpm}
+    bat, spd = {"bat_mode": "run"}, {"dyno_mode": "run", "cmd_speed_rpm": speed_rpm}
     return [
         Phase("listen", spec.listen_s, None),
         Phase("idle", 1.0, v()),
         Phase("bsim_on", spec.bsim_ready_s + 0.5, v(**bat)),
         Phase("speed", spec.speed_settle_s + 0.5, v(**bat, **spd, eds_mode="run")),
-        Phase("torque", spec.torque_settle_s + 0.5, v(**bat, **spd, eds_mode="run", torque_cmd_nm=torque_nm)),
-        Phase("standby", 0.5, v(**bat, **spd, eds_mode="idle", torque_cmd_nm=torque_nm)),
+        Phase("torque", spec.torque_settle_s + 0.5, v(**bat, **spd, eds_mode="run", cmd_torque_nm=torque_nm)),
+        Phase("standby", 0.5, v(**bat, **spd, eds_mode="idle", cmd_torque_nm=torque_nm)),
         Phase(
             "ramp_down",
             abs(speed_rpm) / ramp_rate_rpm_per_s + spec.ramp_margin_s + 0.4,
-            v(**bat, dyno_mode="ramp_down", speed_cmd_rpm=speed_rpm)
+            v(**bat, dyno_mode="ramp_down", cmd_speed_rpm=speed_rpm)
             if ramp_down
-            else v(**bat, dyno_mode="run", speed_cmd_rpm=0.0),
+            else v(**bat, dyno_mode="run", cmd_speed_rpm=0.0),
         ),
         Phase("off", 0.5, v(**bat)),
         Phase("rearm", 1.0, v(**bat, **spd, eds_mode="run")),
@@ -126,7 +126,7 @@ def sequence_for(
         speed_rpm=speed_rpm,
         torque_nm=torque_nm,
         ramp_rate_rpm_per_s=profile.safe_stop.dyno_ramp_rate_rpm_per_s,
-        dyno_command=profile.message_for("speed_cmd_rpm").name,
+        dyno_command=profile.message_for("cmd_speed_rpm").name,
         ramp_down="ramp_down" in profile.states("dyno_mode"),
         spec=spec,
     )

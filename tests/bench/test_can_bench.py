@@ -97,8 +97,8 @@ def test_frozen_alive_counter_stops_and_the_safe_state_is_sent(tmp_path: Path) -
         # frame 49 (t = 0.50 s) carries counter 49 % 16 = 1, and so does frame 50
         bench.exchange(_command(k + 1))  # after a fault the commands are replaced by the safe state
         emu = bench.emulator.values
-        assert emu["torque_cmd_nm"] == 0.0 and emu["eds_mode"] == "idle"
-        assert emu["dyno_mode"] == "ramp_down" and emu["bat_max_discharge_cmd_a"] == 0.0
+        assert emu["cmd_torque_nm"] == 0.0 and emu["eds_mode"] == "idle"
+        assert emu["dyno_mode"] == "ramp_down" and emu["cmd_bat_max_discharge_a"] == 0.0
         speed_at_stop = bench.emulator.meas[MEAS_SPEED_RPM]
         bench.safe_stop("test")
         frames = bench.last_frames()
@@ -267,7 +267,7 @@ def test_a_long_stall_turns_into_the_safe_state_real_time(tmp_path: Path) -> Non
     assert int(meas[MEAS_FAULT_BITS]) & FAULT_COMM_TIMEOUT
     assert bench.fault.code is StopCode.COMM_TIMEOUT
     assert bench.fault.message.startswith("control loop stalled for 0.2")
-    assert emu["torque_cmd_nm"] == 0.0 and emu["dyno_mode"] == "ramp_down"
+    assert emu["cmd_torque_nm"] == 0.0 and emu["dyno_mode"] == "ramp_down"
 
 
 def test_a_bench_that_never_answers_is_named_at_the_start_real_time() -> None:

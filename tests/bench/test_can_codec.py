@@ -16,28 +16,28 @@ PROFILE = load_profile()
 CASES = {
     "EStop": [{"emergency_stop": "clear"}, {"emergency_stop": "stop"}],
     "DynoCmd": [
-        {"speed_cmd_rpm": 1523.7, "dyno_ramp_rate_rpm_per_s": 1000.0, "dyno_mode": "run"},
-        {"speed_cmd_rpm": -20000.0, "dyno_ramp_rate_rpm_per_s": 0.0, "dyno_mode": "ramp_down"},
-        {"speed_cmd_rpm": 20000.0, "dyno_ramp_rate_rpm_per_s": 20000.0, "dyno_mode": "idle"},
+        {"cmd_speed_rpm": 1523.7, "dyno_ramp_rate_rpm_per_s": 1000.0, "dyno_mode": "run"},
+        {"cmd_speed_rpm": -20000.0, "dyno_ramp_rate_rpm_per_s": 0.0, "dyno_mode": "ramp_down"},
+        {"cmd_speed_rpm": 20000.0, "dyno_ramp_rate_rpm_per_s": 20000.0, "dyno_mode": "idle"},
     ],
     "EdsCmd": [
-        {"torque_cmd_nm": 2345.6, "eds_mode": "run"},
-        {"torque_cmd_nm": -10000.0, "eds_mode": "idle"},
-        {"torque_cmd_nm": 10000.0, "eds_mode": "run"},
+        {"cmd_torque_nm": 2345.6, "eds_mode": "run"},
+        {"cmd_torque_nm": -10000.0, "eds_mode": "idle"},
+        {"cmd_torque_nm": 10000.0, "eds_mode": "run"},
     ],
     "BsimCmd": [
-        {"bat_voltage_cmd_v": 637.4, "bat_resistance_cmd_ohm": 0.0601, "bat_mode": "run"},
-        {"bat_voltage_cmd_v": 0.0, "bat_resistance_cmd_ohm": 0.0, "bat_mode": "idle"},
-        {"bat_voltage_cmd_v": 1500.0, "bat_resistance_cmd_ohm": 6.5535, "bat_mode": "run"},
+        {"cmd_bat_voltage_v": 637.4, "cmd_bat_resistance_ohm": 0.0601, "bat_mode": "run"},
+        {"cmd_bat_voltage_v": 0.0, "cmd_bat_resistance_ohm": 0.0, "bat_mode": "idle"},
+        {"cmd_bat_voltage_v": 1500.0, "cmd_bat_resistance_ohm": 6.5535, "bat_mode": "run"},
     ],
     "BsimLimits": [
-        {"bat_max_discharge_cmd_a": 600.0, "bat_max_charge_cmd_a": 400.0},
-        {"bat_max_discharge_cmd_a": 0.0, "bat_max_charge_cmd_a": 3000.0},
+        {"cmd_bat_max_discharge_a": 600.0, "cmd_bat_max_charge_a": 400.0},
+        {"cmd_bat_max_discharge_a": 0.0, "cmd_bat_max_charge_a": 3000.0},
     ],
     "DynoFb": [
-        {"speed_rpm": 1498.3, "torque_nm": -812.4, "dyno_mode_fb": "run", "dyno_fault": 0.0,
+        {"meas_speed_rpm": 1498.3, "meas_torque_nm": -812.4, "dyno_mode_fb": "run", "dyno_fault": 0.0,
          "dyno_limited": 1.0},
-        {"speed_rpm": -20000.0, "torque_nm": 10000.0, "dyno_mode_fb": "ramp_down",
+        {"meas_speed_rpm": -20000.0, "meas_torque_nm": 10000.0, "dyno_mode_fb": "ramp_down",
          "dyno_fault": 1.0, "dyno_limited": 0.0},
     ],
     "EdsFb": [
@@ -92,18 +92,18 @@ def test_round_trip(name: str, values: dict) -> None:
 
 def test_resolution_rounds_to_the_nearest_step() -> None:
     codec = _codec("DynoCmd")
-    decoded = codec.decode(codec.encode({"speed_cmd_rpm": 1234.56, "dyno_mode": "run"}))
-    assert decoded.values["speed_cmd_rpm"] == pytest.approx(1234.6)
+    decoded = codec.decode(codec.encode({"cmd_speed_rpm": 1234.56, "dyno_mode": "run"}))
+    assert decoded.values["cmd_speed_rpm"] == pytest.approx(1234.6)
     codec = _codec("BsimCmd")
-    decoded = codec.decode(codec.encode({"bat_voltage_cmd_v": 600.0, "bat_resistance_cmd_ohm": 0.06004}))
-    assert decoded.values["bat_resistance_cmd_ohm"] == pytest.approx(0.0600)
+    decoded = codec.decode(codec.encode({"cmd_bat_voltage_v": 600.0, "cmd_bat_resistance_ohm": 0.06004}))
+    assert decoded.values["cmd_bat_resistance_ohm"] == pytest.approx(0.0600)
 
 
 def test_crc8_sae_j1850_check_value_and_frame_checksum() -> None:
     assert crc8_sae_j1850(b"123456789") == 0x4B  # the catalogue check value of CRC-8/SAE-J1850
     assert xor8(b"\x01\x02\x04\x80") == 0x87
     codec = _codec("EdsCmd")
-    data = codec.encode({"torque_cmd_nm": 100.0, "eds_mode": "run"}, 3)
+    data = codec.encode({"cmd_torque_nm": 100.0, "eds_mode": "run"}, 3)
     # torque 1000 raw = 0x0003E8 little-endian, mode 1 in byte 3, counter 3 in byte 6
     assert data[:7] == bytes([0xE8, 0x03, 0x00, 0x01, 0x00, 0x00, 0x03])
     assert data[7] == crc8_sae_j1850(data[:7] + b"\x00")
@@ -119,8 +119,8 @@ def test_a_flipped_bit_fails_the_checksum() -> None:
 
 
 def test_out_of_range_command_is_an_error_and_feedback_saturates() -> None:
-    with pytest.raises(BenchError, match=r"DynoCmd.DynoCmd_SpeedSetpoint: speed_cmd_rpm = 25000"):
-        _codec("DynoCmd").encode({"speed_cmd_rpm": 25000.0})
+    with pytest.raises(BenchError, match=r"DynoCmd.DynoCmd_SpeedSetpoint: cmd_speed_rpm = 25000"):
+        _codec("DynoCmd").encode({"cmd_speed_rpm": 25000.0})
     codec = _codec("EdsTemp")
     decoded = codec.decode(codec.encode({"winding_temp_c": 400.0, "inverter_temp_c": 20.0}, clip=True))
     assert decoded.values["winding_temp_c"] == pytest.approx(250.0)
@@ -128,7 +128,7 @@ def test_out_of_range_command_is_an_error_and_feedback_saturates() -> None:
 
 def test_decode_dbc_names_every_signal_with_choices() -> None:
     codec = _codec("DynoCmd")
-    signals = codec.decode_dbc(codec.encode({"speed_cmd_rpm": 10.0, "dyno_mode": "ramp_down"}, 2))
+    signals = codec.decode_dbc(codec.encode({"cmd_speed_rpm": 10.0, "dyno_mode": "ramp_down"}, 2))
     assert signals["DynoCmd_Mode"] == "RampDown"
     assert signals["DynoCmd_AliveCounter"] == 2
     assert signals["DynoCmd_SpeedSetpoint"] == pytest.approx(10.0)

@@ -22,11 +22,11 @@ from edtest.params import TestSetup
 PROFILE = load_profile()
 SETUP = TestSetup()
 COMMANDS = {
-    "DynoCmd": {"speed_cmd_rpm": 500.0, "dyno_ramp_rate_rpm_per_s": 1000.0, "dyno_mode": "run"},
+    "DynoCmd": {"cmd_speed_rpm": 500.0, "dyno_ramp_rate_rpm_per_s": 1000.0, "dyno_mode": "run"},
     "EStop": {"emergency_stop": "clear"},
-    "EdsCmd": {"torque_cmd_nm": 200.0, "eds_mode": "run"},
-    "BsimCmd": {"bat_voltage_cmd_v": 672.0, "bat_resistance_cmd_ohm": 0.06, "bat_mode": "run"},
-    "BsimLimits": {"bat_max_discharge_cmd_a": 600.0, "bat_max_charge_cmd_a": 400.0},
+    "EdsCmd": {"cmd_torque_nm": 200.0, "eds_mode": "run"},
+    "BsimCmd": {"cmd_bat_voltage_v": 672.0, "cmd_bat_resistance_ohm": 0.06, "bat_mode": "run"},
+    "BsimLimits": {"cmd_bat_max_discharge_a": 600.0, "cmd_bat_max_charge_a": 400.0},
 }
 
 

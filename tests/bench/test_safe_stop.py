@@ -71,7 +71,7 @@ def assert_safe_state(last: dict[str, dict]) -> None:
 
 # --- the sequence on its own ----------------------------------------------------------------
 def test_the_ramp_starts_from_the_measured_speed_not_the_last_command() -> None:
-    seq = SafeStopSequence(RULES, "test", 1.0, _meas(2000.0), last_speed_cmd_rpm=0.0)
+    seq = SafeStopSequence(RULES, "test", 1.0, _meas(2000.0), last_cmd_speed_rpm=0.0)
     assert seq.from_rpm == 2000.0 and seq.phase == "ramp"
     assert seq.setpoint_rpm(1.5) == pytest.approx(1500.0)
     t = 1.0
@@ -84,7 +84,7 @@ def test_the_ramp_starts_from_the_measured_speed_not_the_last_command() -> None:
 
 
 def test_a_device_that_does_not_follow_escalates() -> None:
-    seq = SafeStopSequence(RULES, "over-speed", 0.0, _meas(3610.0), last_speed_cmd_rpm=0.0)
+    seq = SafeStopSequence(RULES, "over-speed", 0.0, _meas(3610.0), last_cmd_speed_rpm=0.0)
     t, speed = 0.0, 3610.0
     while seq.phase == "ramp":
         t += 0.01
@@ -102,7 +102,7 @@ def test_a_device_that_does_not_follow_escalates() -> None:
     (_meas(500.0, current=120.0), "battery simulator did not follow its 0 A limits"),
 ])
 def test_lost_or_non_finite_or_unfollowed_values_escalate(meas: np.ndarray, why: str) -> None:
-    seq = SafeStopSequence(RULES, "x", 0.0, _meas(500.0), last_speed_cmd_rpm=0.0)
+    seq = SafeStopSequence(RULES, "x", 0.0, _meas(500.0), last_cmd_speed_rpm=0.0)
     t = 0.0
     for _ in range(60):
         t += 0.01
@@ -111,7 +111,7 @@ def test_lost_or_non_finite_or_unfollowed_values_escalate(meas: np.ndarray, why:
 
 
 def test_a_late_measurement_is_tolerated_for_the_follow_time_only() -> None:
-    seq = SafeStopSequence(RULES, "x", 0.0, _meas(500.0, age=0.15), last_speed_cmd_rpm=0.0)
+    seq = SafeStopSequence(RULES, "x", 0.0, _meas(500.0, age=0.15), last_cmd_speed_rpm=0.0)
     assert seq.from_rpm == 500.0 and seq.phase == "ramp"  # the newest value, though late
     seq.update(0.01, _meas(495.0, age=0.16))
     seq.update(0.02, _meas(480.0))  # fresh again: the ramp goes on
@@ -122,13 +122,13 @@ def test_a_late_measurement_is_tolerated_for_the_follow_time_only() -> None:
 
 
 def test_a_non_finite_start_ramps_from_the_last_command_and_escalates() -> None:
-    seq = SafeStopSequence(RULES, "x", 0.0, _meas(float("inf")), last_speed_cmd_rpm=1800.0)
+    seq = SafeStopSequence(RULES, "x", 0.0, _meas(float("inf")), last_cmd_speed_rpm=1800.0)
     assert seq.from_rpm == 1800.0 and seq.estopped
     assert "standstill cannot be confirmed" in seq.escalation
 
 
 def test_the_operator_may_escalate_but_never_cancel() -> None:
-    seq = SafeStopSequence(RULES, "x", 0.0, _meas(1000.0), last_speed_cmd_rpm=0.0)
+    seq = SafeStopSequence(RULES, "x", 0.0, _meas(1000.0), last_cmd_speed_rpm=0.0)
     seq.request_estop(0.2, "the operator")
     assert seq.phase == "estop" and seq.record()["estop_requested_by"] == "the operator"
 

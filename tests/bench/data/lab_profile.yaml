@@ -16,31 +16,31 @@ commands:
     checksum: {signal: Dyn_Xor, algorithm: xor8}
     signals:
       # the DBC is in rad/s: rpm = 60 / (2 pi) * rad/s
-      speed_cmd_rpm: {signal: Dyn_nSet, factor: 9.549296585513721}
+      cmd_speed_rpm: {signal: Dyn_nSet, factor: 9.549296585513721}
       dyno_mode: {signal: Dyn_Enable, values: {idle: 0, run: 1}}   # no ramp-down state
     constants: {Dyn_Spare: 165}
   LB_INV_SET:
     alive_counter: Inv_MsgCnt
     checksum: {signal: Inv_Xor, algorithm: xor8}
     signals:
-      torque_cmd_nm: Inv_TqSet
+      cmd_torque_nm: Inv_TqSet
       eds_mode: {signal: Inv_Run, values: {idle: 0, run: 1}}
   LB_BAT_SET:
     alive_counter: Bat_MsgCnt
     checksum: {signal: Bat_Xor, algorithm: xor8}
     signals:
-      bat_voltage_cmd_v: Bat_UOcv
-      bat_resistance_cmd_ohm: {signal: Bat_RInt, factor: 0.001}    # mOhm
-      bat_max_discharge_cmd_a: Bat_ILimDis
-      bat_max_charge_cmd_a: Bat_ILimChg
+      cmd_bat_voltage_v: Bat_UOcv
+      cmd_bat_resistance_ohm: {signal: Bat_RInt, factor: 0.001}    # mOhm
+      cmd_bat_max_discharge_a: Bat_ILimDis
+      cmd_bat_max_charge_a: Bat_ILimChg
 
 feedback:
   LB_DYN_ACT:
     alive_counter: Dyn_MsgCnt_Act
     checksum: {signal: Dyn_Xor_Act, algorithm: xor8}
     signals:
-      speed_rpm: {signal: Dyn_nAct, factor: 9.549296585513721}
-      torque_nm: Dyn_TqAct
+      meas_speed_rpm: {signal: Dyn_nAct, factor: 9.549296585513721}
+      meas_torque_nm: Dyn_TqAct
       dyno_fault: Dyn_Err
   LB_INV_ACT:
     alive_counter: Inv_MsgCnt_Act
