@@ -10,11 +10,12 @@
 
 Counters and bit fields (``cycle_index``, ``status_bits``) are stored as unsigned integers when
 every value is a whole number in range. Both files keep the time base in float64 and store every
-other channel as float32 (24-bit mantissa: relative resolution 6e-8, i.e. 0.02 W of 250 kW,
-0.0002 N*m of 2500 N*m, 1e-7 % SOC; below any bench sensor's resolution, as measurement files
-commonly store them): half the disk and half the write time of float64 (about 5 M samples x
-20 channels for a depletion run). A run with
-``--full-precision`` stores every channel in float64, bit for bit (:func:`stored_dtypes`).
+other channel as float32 (24-bit mantissa: relative resolution 6e-8, 1e-7 % SOC), rounded to
+the channel's storage grid (2**-7 rpm, N*m, V, A, degC: under a tenth of the DBC's 0.1 step;
+2**-12 km/h; 1 W; :mod:`edtest.signals`): half the disk and half the write time of float64,
+and the grid halves it again, since the noise bits below it are gone (about 5 M samples x
+20 channels for a depletion run). A run with ``--full-precision`` stores every channel in
+float64, bit for bit (:func:`stored_dtypes`).
 
 Both files are written in row chunks (:data:`CHUNK_ROWS`), each converted to its storage types
 on its own: the two writers run side by side, so a chunk is what each holds beyond the record.
@@ -32,7 +33,7 @@ import numpy as np
 from edtest.fsutil import atomic_path
 from edtest.record import RunRecord
 from edtest.report.identity import parse_utc
-from edtest.run.stream import stream_dtypes
+from edtest.run.stream import stored, stream_dtypes
 from edtest.signals import CHANNELS, COL_TIME_S
 from edtest.table import ChannelFiles
 
@@ -78,7 +79,7 @@ def column_chunks(record: RunRecord, dtypes: list[np.dtype]) -> Iterator[list[np
                    for i, dt in enumerate(dtypes)]
             continue
         block = data[start:start + CHUNK_ROWS].T  # (channels, rows) view
-        yield [np.ascontiguousarray(block[i], dtype=dt) for i, dt in enumerate(dtypes)]
+        yield [stored(block[i], i, dt) for i, dt in enumerate(dtypes)]
 
 
 def _mdf_header(mdf: Any, record: RunRecord, ident: dict[str, Any]) -> None:

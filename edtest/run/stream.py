@@ -16,7 +16,8 @@ The queue is bounded (:data:`MAX_PENDING_BYTES`), so a bench far faster than the
 simulated bench) waits for the writer instead of holding an unbounded backlog in memory.
 
 Storage types (:func:`stream_dtypes`): the time base in float64; every other channel in float32
-(relative resolution 6e-8, below any bench sensor's; SOC to 1e-7 %), or float64 with
+(relative resolution 6e-8, below any bench sensor's; SOC to 1e-7 %), rounded to the channel's
+storage grid (:func:`stored`, :mod:`edtest.signals`), or float64 unrounded with
 ``full_precision``. A resume takes its state from the journal (float64, bit for bit), never
 from these rows.
 """
@@ -71,6 +72,20 @@ def stream_dtypes(full_precision: bool = False) -> list[np.dtype]:
     """Storage type per channel (see the module docstring)."""
     return [np.dtype(np.float64) if full_precision or ch.name in FLOAT64_CHANNELS
             else np.dtype(np.float32) for ch in CHANNELS]
+
+
+def stored(values: np.ndarray, col: int, dtype: np.dtype) -> np.ndarray:
+    """Channel ``col``'s values as a run folder stores them, contiguous, in ``dtype``.
+
+    In float32 a channel with a storage grid (:attr:`edtest.signals.Channel.quantum`, a power of
+    two) is rounded to the nearest multiple of it first (exact: scaling by a power of two loses
+    nothing; NaN stays NaN); in float64 (full precision) every value is kept as it is.
+    """
+    q = CHANNELS[col].quantum
+    if q and dtype == np.float32:
+        scaled = np.asarray(values, dtype=np.float64) * (1.0 / q)
+        return (np.round(scaled, out=scaled) * q).astype(np.float32)
+    return np.ascontiguousarray(values, dtype=dtype)
 
 
 def _schema(dtypes: list[np.dtype]) -> Any:
@@ -164,7 +179,7 @@ class RunStream:
                             self._pending_bytes -= item.nbytes
                             self._pending.notify_all()
                     if kind == "rows" and self.error is None:
-                        arrays = [pa.array(np.ascontiguousarray(item[:, i], dtype=dt))
+                        arrays = [pa.array(stored(item[:, i], i, dt))
                                   for i, dt in enumerate(self.dtypes)]
                         writer.write_batch(pa.record_batch(arrays, schema=schema))
                         self.rows_written += len(item)

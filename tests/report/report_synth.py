@@ -146,3 +146,20 @@ def synthetic_results() -> list[CheckResult]:
                     "efficiency_points: max |deviation| 0.7 pp <= 2.0 pp: pass",
                     details={"rows": rows}),
     ]
+
+
+def assert_as_stored(got: np.ndarray, ran: np.ndarray, name: str) -> None:
+    """``got`` (read from a data file) is channel ``name`` of ``ran`` as a run folder stores it
+    in float32: on the channel's storage grid within half a step (edtest.signals), or, without
+    a grid, equal to float32's 24-bit mantissa."""
+    from edtest.signals import CHANNELS, CHANNEL_INDEX
+
+    q = CHANNELS[CHANNEL_INDEX[name]].quantum
+    assert got.dtype == np.float32, name
+    if not q:
+        np.testing.assert_allclose(got, ran, rtol=6e-8, atol=1e-30, err_msg=name)
+        return
+    steps = got.astype(np.float64) / q
+    assert np.array_equal(steps, np.round(steps)), f"{name}: off its {q} grid"
+    bound = q / 2 + 6e-8 * np.abs(ran)
+    assert np.all(np.abs(got - ran) <= bound), f"{name}: more than half a step from the run"

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from report_synth import synthetic_record
+from report_synth import assert_as_stored, synthetic_record
 
 from edtest.report.datafiles import write_mdf4, write_parquet
 from edtest.run.stream import FLOAT64_CHANNELS
@@ -50,7 +50,7 @@ def test_mdf4_opens_with_asammdf_names_units_comments_values(record, tmp_path: P
                 np.testing.assert_array_equal(sig.samples, record.data[:, i])
             else:  # float32 in the MDF file: equal to 24-bit mantissa precision
                 assert sig.samples.dtype == np.float32
-                np.testing.assert_allclose(sig.samples, record.data[:, i], rtol=6e-8, atol=1e-30)
+                assert_as_stored(sig.samples, record.data[:, i], ch.name)
         assert mdf.get("cycle_index").samples.dtype == np.uint32
         assert mdf.get("status_bits").samples[97] == 5
         # compressed: deflate data blocks (DZ) in the file
@@ -83,9 +83,8 @@ def test_parquet_columns_and_units(record, tmp_path: Path) -> None:
         col = table.column(ch.name).to_numpy()
         if ch.name in FLOAT64_CHANNELS or ch.name in ("cycle_index", "status_bits"):
             np.testing.assert_array_equal(col, record.data[:, i])
-        else:  # float32 by default
-            assert col.dtype == np.float32
-            np.testing.assert_allclose(col, record.data[:, i], rtol=6e-8, atol=1e-30)
+        else:  # float32 on the channel's storage grid by default
+            assert_as_stored(col, record.data[:, i], ch.name)
     df = pq.read_table(path).to_pandas()
     assert len(df) == record.n_steps
 
@@ -118,7 +117,7 @@ def test_chunked_writing_joins_the_chunks(tmp_path: Path, monkeypatch) -> None:
     assert rec.n_steps == 13131
     with MDF(df.write_mdf4(rec, tmp_path / "c.mf4")) as mdf:
         np.testing.assert_array_equal(mdf.get("demand_speed_kmh").timestamps, rec.data[:, 0])
-        np.testing.assert_allclose(mdf.get("soc").samples, rec["soc"], rtol=6e-8)
+        assert_as_stored(mdf.get("soc").samples, rec["soc"], "soc")
     table = pq.read_table(df.write_parquet(rec, tmp_path / "c.parquet"))
     np.testing.assert_array_equal(table.column("time_s").to_numpy(), rec["time_s"])
-    np.testing.assert_allclose(table.column("dc_power_w").to_numpy(), rec["dc_power_w"], rtol=6e-8)
+    assert_as_stored(table.column("dc_power_w").to_numpy(), rec["dc_power_w"], "dc_power_w")

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from report_synth import assert_as_stored
 
 from edtest.bench.sim import SimBench
 from edtest.checks.registry import run_checks
@@ -60,7 +61,7 @@ def test_quick_plan_report(tmp_path: Path) -> None:
     with MDF(folder / "signals.mf4") as mdf:
         sig = mdf.get("meas_speed_kmh")
         assert len(sig.samples) == record.n_steps
-        np.testing.assert_allclose(sig.samples, record["meas_speed_kmh"], rtol=6e-8, atol=1e-6)
+        assert_as_stored(sig.samples, record["meas_speed_kmh"], "meas_speed_kmh")
     html = (folder / "report.html").read_text(encoding="utf-8")
     assert plan.title in html
     assert f">{fmt_num(metrics['consumption_kwh_per_100km'].value)}<" in html  # 4 significant digits

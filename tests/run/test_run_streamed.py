@@ -12,8 +12,8 @@ from edtest.params import TestSetup
 from edtest.record import StopCode
 from edtest.run.loop import StreamedRecording
 from edtest.run.runner import run_test
-from edtest.run.stream import RunStream, read_recording
-from edtest.signals import COL_TIME_S, N_CHANNELS
+from edtest.run.stream import RunStream, read_recording, stored
+from edtest.signals import CHANNEL_INDEX, CHANNELS, COL_TIME_S, N_CHANNELS
 from edtest.table import ChannelFiles
 
 
@@ -60,9 +60,34 @@ def test_the_streamed_record_is_the_run_in_its_storage_types(both) -> None:
     memory, streamed, _ = both
     assert streamed.stop.code == memory.stop.code == StopCode.MAX_CYCLES
     assert streamed.n_steps == memory.n_steps > 100_000
-    want = np.asarray(memory.data).astype(np.float32).astype(np.float64)
-    want[:, COL_TIME_S] = memory.data[:, COL_TIME_S]  # the time base is stored in float64
-    assert np.array_equal(np.asarray(streamed.data), want)
+    ran, kept = np.asarray(memory.data), np.asarray(streamed.data)
+    assert np.array_equal(kept[:, COL_TIME_S], ran[:, COL_TIME_S])  # the time base in float64
+    for i, ch in enumerate(CHANNELS):
+        if i == COL_TIME_S:
+            continue
+        if not ch.quantum:  # float32 as it is
+            assert np.array_equal(kept[:, i], ran[:, i].astype(np.float32)), ch.name
+            continue
+        # On the channel's grid, within half a step of what ran (plus float32's rounding).
+        steps = kept[:, i] / ch.quantum
+        assert np.array_equal(steps, np.round(steps)), ch.name
+        err = np.abs(kept[:, i] - ran[:, i])
+        assert err.max() <= ch.quantum / 2 + 6e-8 * np.abs(ran[:, i]).max(), ch.name
+
+
+def test_the_storage_grid_keeps_nan_and_full_precision_keeps_every_bit() -> None:
+    col = CHANNEL_INDEX["meas_torque_nm"]
+    x = np.array([100.3, -0.001953125, 0.00195, np.nan, np.inf, 1234.56789])
+    q = CHANNELS[col].quantum
+    assert q == 2.0**-7
+    got = stored(x, col, np.dtype(np.float32))
+    assert got.dtype == np.float32
+    assert got[0] == np.float32(100.296875) and got[1] == 0.0 and got[2] == 0.0
+    assert np.isnan(got[3]) and got[4] == np.inf
+    assert abs(float(got[5]) - 1234.56789) <= q / 2
+    assert np.array_equal(stored(x, col, np.dtype(np.float64)), x, equal_nan=True)
+    soc = CHANNEL_INDEX["soc"]  # no grid: float32 as it is
+    assert stored(np.array([0.123456789]), soc, np.dtype(np.float32))[0] == np.float32(0.123456789)
 
 
 def test_a_failing_disk_stops_the_run_safely(tmp_path) -> None:
