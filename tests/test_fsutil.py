@@ -59,6 +59,7 @@ def test_marker(tmp_path: Path) -> None:
                                            "disk full")
 
 
+@pytest.mark.slow
 def test_run_folder_interrupted_in_the_parquet_writer(tmp_path: Path,
                                                       monkeypatch: pytest.MonkeyPatch) -> None:
     """A kill while signals.parquet is written leaves no signals.parquet under its final name

@@ -157,6 +157,7 @@ def run_cli(args: list[str], lab_root: Path, cwd: Path) -> subprocess.CompletedP
                           capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_edtest_plugins_lists_the_lab_package(lab, tmp_path):
     out = run_cli(["plugins"], lab, tmp_path)
     assert out.returncode == 0, out.stderr
@@ -165,6 +166,7 @@ def test_edtest_plugins_lists_the_lab_package(lab, tmp_path):
     assert "sim        edtest.bench.factory:sim_bench  [edtest " in out.stdout
 
 
+@pytest.mark.slow
 def test_a_plan_runs_on_the_third_party_bench(lab, tmp_path):
     """``edtest run --bench labrig:rig7``: the lab's bench drives the plan, its check judges it."""
     plan = short_plan(tmp_path, min_count=2000)
@@ -183,6 +185,7 @@ def test_a_plan_runs_on_the_third_party_bench(lab, tmp_path):
     assert summary["stop"]["code"] in ("MAX_TIME", 3) or "time limit" in json.dumps(summary["stop"])
 
 
+@pytest.mark.slow
 def test_the_lab_check_fails_for_the_right_reason(lab, tmp_path):
     plan = short_plan(tmp_path, min_count=5000)
     out = run_cli(["run", str(plan), "--bench", "labrig:rig7", "--no-pdf", "--report-dir",

@@ -55,6 +55,7 @@ def test_realtime_on_sim_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "--realtime: applies to CAN benches" in _one_line(capsys)
 
 
+@pytest.mark.slow
 def test_report_dir_with_no_report_is_a_usage_error(tmp_path: Path) -> None:
     done = subprocess.run([sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "--testplan",
                            str(QUICK), "--no-report", "--report-dir", str(tmp_path / "r")],
@@ -63,6 +64,7 @@ def test_report_dir_with_no_report_is_a_usage_error(tmp_path: Path) -> None:
     assert "--report-dir is ignored with --no-report" in done.stderr + done.stdout
 
 
+@pytest.mark.slow
 def test_plan_report_pdf_false_is_honoured(tmp_path: Path) -> None:
     plan = _plan_dir(tmp_path)
     text = plan.read_text()
@@ -133,6 +135,7 @@ def test_report_switches_that_cannot_work_are_errors(tmp_path: Path) -> None:
 
 
 
+@pytest.mark.slow
 def test_control_characters_and_lone_surrogates_never_lose_the_report(tmp_path: Path) -> None:
     """Stored escaped (\\x07, \\ud800) in the MDF4 header, the report and summary.json."""
     import json

@@ -150,6 +150,7 @@ def _assert_safe_state(last: dict[str, dict]) -> None:
     ("report", "SIGTERM"),
     ("report", "error"),
 ])
+@pytest.mark.slow
 def test_every_way_out_ends_in_the_safe_state(tmp_path: Path, phase: str, what: str) -> None:
     done = _child(tmp_path, phase, what)
     text = done.stdout + done.stderr
@@ -193,6 +194,7 @@ def _spin_up(bench, rpm: float) -> None:
         bench.exchange(cmd)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signals,outcome", [(1, "standstill"), (2, "emergency stop")])
 def test_more_ctrl_c_during_the_ramp_never_abandon_it(tmp_path: Path, signals: int,
                                                       outcome: str) -> None:

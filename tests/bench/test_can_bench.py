@@ -65,6 +65,7 @@ def _drive_until_fault(bench, steps: int) -> int:
 
 
 # --- the exchange -----------------------------------------------------------------------------
+@pytest.mark.slow
 def test_lockstep_exchange_equals_simbench_to_the_dbc_resolution(tmp_path: Path) -> None:
     """The emulator steps the same plant as SimBench (same delays, same jitter draws)."""
     sim, can_bench = SimBench(SETUP), open_virtual_bench(SETUP, log_dir=tmp_path)
@@ -87,6 +88,7 @@ def test_lockstep_exchange_equals_simbench_to_the_dbc_resolution(tmp_path: Path)
 
 
 # --- safety: each fault stops, and the bench sends the safe state ------------------------------
+@pytest.mark.slow
 def test_frozen_alive_counter_stops_and_the_safe_state_is_sent(tmp_path: Path) -> None:
     bench = open_virtual_bench(SETUP, log_dir=tmp_path, injections=[Injection("freeze_counter", 0.5, "DynoFb")])
     with bench:
@@ -126,6 +128,7 @@ def test_jumped_alive_counter_stops(tmp_path: Path) -> None:
     assert bench.fault.message == "alive counter of BsimFb (0x220) jumped 3 -> 5 at t = 0.210 s"
 
 
+@pytest.mark.slow
 def test_bad_checksum_stops(tmp_path: Path) -> None:
     bench = open_virtual_bench(SETUP, log_dir=tmp_path, injections=[Injection("bad_checksum", 0.3, "EdsTemp")])
     with bench:
@@ -145,6 +148,7 @@ def test_device_fault_flag_stops(tmp_path: Path) -> None:
                                    "at t = 0.250 s")
 
 
+@pytest.mark.slow
 def test_feedback_stopping_gives_a_timeout_after_the_timeout_lockstep(tmp_path: Path) -> None:
     bench = open_virtual_bench(SETUP, log_dir=tmp_path, injections=[Injection("stop_feedback", 0.5)])
     with bench:
@@ -154,6 +158,7 @@ def test_feedback_stopping_gives_a_timeout_after_the_timeout_lockstep(tmp_path: 
     assert bench.fault.message == "no DynoFb (0x200) for 0.110 s > timeout 0.1 s at t = 0.600 s"
 
 
+@pytest.mark.slow
 def test_feedback_stopping_mid_run_real_time_stops_within_the_timeout(tmp_path: Path) -> None:
     bench = open_virtual_bench(SETUP, log_dir=tmp_path, realtime=True, injections=[Injection("stop_feedback", 0.4)])
     with bench:
@@ -238,6 +243,7 @@ def test_a_profile_timeout_shorter_than_the_plan_applies(tmp_path: Path) -> None
 
 
 # --- the keeper: a stalled control loop ---------------------------------------------------------
+@pytest.mark.slow
 def test_a_short_stall_of_the_control_loop_is_bridged_real_time(tmp_path: Path) -> None:
     bench = open_virtual_bench(SETUP, log_dir=tmp_path, realtime=True)
     with bench:
@@ -254,6 +260,7 @@ def test_a_short_stall_of_the_control_loop_is_bridged_real_time(tmp_path: Path) 
     assert extras["loop_lateness_s"]["overruns"] >= 29  # the 0.3 s show as one very late tick
 
 
+@pytest.mark.slow
 def test_a_long_stall_turns_into_the_safe_state_real_time(tmp_path: Path) -> None:
     profile = load_profile()
     profile = replace(profile, safe_stop=replace(profile.safe_stop, max_hold_s=0.2))
@@ -270,6 +277,7 @@ def test_a_long_stall_turns_into_the_safe_state_real_time(tmp_path: Path) -> Non
     assert emu["cmd_torque_nm"] == 0.0 and emu["dyno_mode"] == "ramp_down"
 
 
+@pytest.mark.slow
 def test_a_bench_that_never_answers_is_named_at_the_start_real_time() -> None:
     bus = open_bus("virtual:nobody-here-x")  # no emulator on this channel
     bench = CanBench(bus, SETUP, load_profile(), identity=BenchIdentity("virtual", "empty bus"))

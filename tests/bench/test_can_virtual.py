@@ -78,6 +78,7 @@ def test_quick_plan_on_virtual_gives_the_verdicts_of_sim(quick_runs: dict) -> No
     assert all(c.passed for c in virt_checks)
 
 
+@pytest.mark.slow
 def test_quick_plan_metrics_agree_within_the_stated_tolerances(quick_runs: dict) -> None:
     sim_m, virt_m = quick_runs["sim"][1], quick_runs["virtual"][1]
     assert set(sim_m) == set(virt_m)
@@ -94,6 +95,7 @@ def test_quick_plan_metrics_agree_within_the_stated_tolerances(quick_runs: dict)
         assert name in sim_m
 
 
+@pytest.mark.slow
 def test_quick_plan_virtual_record_keeps_its_can_traffic(quick_runs: dict) -> None:
     record = quick_runs["virtual"][0]
     assert record.meta["bench_kind"] == "virtual"
@@ -109,6 +111,7 @@ def test_quick_plan_virtual_record_keeps_its_can_traffic(quick_runs: dict) -> No
     assert extras["bench_mode"] == "lock-step" and "loop_lateness_s" not in extras
 
 
+@pytest.mark.slow
 def test_a_fault_mid_run_aborts_keeps_the_rows_and_says_why(tmp_path: Path) -> None:
     setup = TestSetup(termination=Termination(max_cycles=1))
     bench = open_virtual_bench(setup, log_dir=tmp_path,

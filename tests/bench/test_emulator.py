@@ -131,6 +131,7 @@ def test_command_line_bad_bench_is_one_line_and_exit_4(capsys: pytest.CaptureFix
 STOP_TIMEOUT_S = 120.0
 
 
+@pytest.mark.slow
 def test_command_line_runs_until_ctrl_c() -> None:
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
     proc = subprocess.Popen([sys.executable, "-m", "edtest.emulate", "--bench", "virtual:cli-test"],
@@ -151,6 +152,7 @@ def test_command_line_runs_until_ctrl_c() -> None:
     assert rest.startswith("edtest.emulate: stopped after ")
 
 
+@pytest.mark.slow
 def test_a_starved_emulator_keeps_plant_time_on_the_wall_clock(monkeypatch) -> None:
     """Every wake-up 40 ms late (a loaded machine): the plant still runs one tick per 10 ms of
     wall clock (it catches up), so an emulated shaft does not slow down with its thread."""

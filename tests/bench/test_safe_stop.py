@@ -166,6 +166,7 @@ def runaway(tmp_path_factory: pytest.TempPathFactory):
     return setup, record, bench.emulator
 
 
+@pytest.mark.slow
 def test_runaway_dynamometer_is_emergency_stopped(runaway) -> None:
     """The issue's case: over-speed trips, the dyno keeps accelerating; edtest must escalate and
     must leave the shaft at standstill (before: switched Off at 3,653 rpm, 2,974 rpm at close)."""
@@ -185,6 +186,7 @@ def test_runaway_dynamometer_is_emergency_stopped(runaway) -> None:
     assert_safe_state(last)
 
 
+@pytest.mark.slow
 def test_report_and_summary_keep_the_safe_stop(tmp_path: Path, runaway) -> None:
     """summary.json and the report carry the sequence, the last frames (docs/can.md)."""
     import json

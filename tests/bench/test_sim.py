@@ -137,6 +137,7 @@ def _far_turned(bench):
     bench.state.z[Z_COUNTS] = encoder_counts(6.0e6, bench.model.q[Q_CPR])
 
 
+@pytest.mark.slow
 def test_realistic_plant_identical_with_a_far_turned_rotor():
     """Late in a depletion run the rotor angle is large (slow libm cos): still bit for bit."""
     setup = replace(TestSetup(), bench_plant=REALISTIC_PLANT)

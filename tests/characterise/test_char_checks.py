@@ -24,6 +24,7 @@ def judge(measured, **params):
     return run_checks([check], rec, a.metrics)[0]
 
 
+@pytest.mark.slow
 def test_zone_check(measured) -> None:
     zone = measured[2].nominal.zone.share_pct
     ok = judge(measured, type="min_high_efficiency_zone_pct", min_pct=zone["motoring"] - 0.5,
@@ -37,6 +38,7 @@ def test_zone_check(measured) -> None:
     assert not none.passed and "no settled points at this voltage" in none.message
 
 
+@pytest.mark.slow
 def test_peak_efficiency_check(measured) -> None:
     peak = measured[2].nominal.peaks["motoring"]
     bad = judge(measured, type="min_peak_efficiency_pct", min_pct=peak.efficiency_pct + 0.1)
@@ -61,6 +63,7 @@ def test_torque_and_power_at_speed_checks(measured) -> None:
     assert g.passed and g.measured == pytest.approx(200.0, abs=0.2)
 
 
+@pytest.mark.slow
 def test_continuous_power_check(measured, tmp_path: Path) -> None:
     held = measured[2].continuous_w / 1000.0
     bad = judge(measured, type="min_continuous_power_kw", min_kw=held + 1.0)
@@ -72,6 +75,7 @@ def test_continuous_power_check(measured, tmp_path: Path) -> None:
     assert not res.passed and "no continuous test in the plan" in res.message
 
 
+@pytest.mark.slow
 def test_an_aborted_characterisation_fails_every_check(tmp_path: Path) -> None:
     stopped = run_plan(write_plan(tmp_path, **{"limits.max_winding_temp_c": 45.0}))
     res = judge(stopped, type="min_peak_efficiency_pct", min_pct=1.0)

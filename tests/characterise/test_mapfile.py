@@ -60,6 +60,7 @@ def test_at_a_measured_grid_point_the_map_gives_the_measured_efficiency(measured
             p.measured.efficiency, abs=1e-5)
 
 
+@pytest.mark.slow
 def test_a_cycle_plan_runs_on_the_measured_map_and_its_report_cites_the_run(
         measured, tmp_path: Path) -> None:
     from edtest.plan import load_plan

@@ -8,11 +8,14 @@ whatever the plant does would pass every test run on the ideal plant).
 
 from __future__ import annotations
 
+import pytest
+
 from pathlib import Path
 
 from char_synth import run_plan, write_plan
 
 
+@pytest.mark.slow
 def test_the_measured_map_departs_from_the_declared_one_on_the_realistic_plant(tmp_path: Path) -> None:
     _, _, ideal = run_plan(write_plan(tmp_path, "ideal.yaml"))
     _, _, real = run_plan(write_plan(tmp_path, "real.yaml", realistic=True))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +11,7 @@ import numpy as np
 from char_synth import write_plan
 
 
+@pytest.mark.slow
 def test_a_small_sweep_runs_over_can_and_agrees_with_the_map_within_its_uncertainty(
         tmp_path: Path) -> None:
     from edtest.bench.factory import open_bench

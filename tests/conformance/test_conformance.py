@@ -25,6 +25,7 @@ def _only_jitter_not_judged(report) -> None:
             r.clause.startswith("D") and "the tester's own commands paused" in r.measured)
 
 
+@pytest.mark.slow
 def test_the_shipped_emulator_conforms_through_the_pytest_items(pytester: pytest.Pytester) -> None:
     # in a subprocess: an in-process run would drop the compiled modules it imported (contourpy)
     result = pytester.runpytest_subprocess("--conformance", "--bench", "virtual", "-p", "no:cacheprovider", "-rs")
@@ -37,6 +38,7 @@ def test_the_shipped_emulator_conforms_through_the_pytest_items(pytester: pytest
                for line in skipped)
 
 
+@pytest.mark.slow
 def test_the_second_device_set_conforms() -> None:
     report = conformance_of_spec("virtual", devices=lambda bus, profile: SpecDevices(bus, profile))
     assert report.passed, report.text()
@@ -49,6 +51,7 @@ def test_the_second_device_set_conforms() -> None:
     assert 280 <= int(t_on.split()[0]) <= 400
 
 
+@pytest.mark.slow
 def test_a_device_that_breaks_clauses_is_named_with_them() -> None:
     report = conformance_of_spec(
         "virtual", devices=lambda bus, profile: SpecDevices(bus, profile, period_factor=2.0,
@@ -73,6 +76,7 @@ def test_the_command_line_on_a_missing_interface_is_one_line(capsys: pytest.Capt
     assert len(err) == 1 and err[0].startswith("edtest: bench can0:")
 
 
+@pytest.mark.slow
 def test_a_lab_dbc_is_tested_through_its_profile() -> None:
     lab = Path(__file__).resolve().parents[1] / "bench" / "data" / "lab_profile.yaml"
     report = conformance_of_spec("virtual", lab)  # 29-bit ids, 20 ms feedback, no RampDown, no BSIM mode

@@ -128,6 +128,7 @@ def drive(setup: TestSetup, bench_kind: str, steps: int = 3000) -> np.ndarray:
     return out
 
 
+@pytest.mark.slow
 def test_the_can_bench_command_path_runs_the_same_model():
     """The battery simulator's set-point carries the RC overpotentials on the CAN bench as in sim.
 

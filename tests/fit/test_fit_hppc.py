@@ -60,6 +60,7 @@ def generate(noise_v: float, seed: int = 3) -> tuple[Hppc, list[float]]:
     return Hppc(t, current, v), pulse_socs
 
 
+@pytest.mark.slow
 def test_round_trip_recovers_r0_and_two_rc_pairs():
     """Known R0, R1, tau1, R2, tau2 at 8 SOCs, 1 mV voltage noise: recovered within tolerance.
 
@@ -80,6 +81,7 @@ def test_round_trip_recovers_r0_and_two_rc_pairs():
         assert f.rms_mv < 1.5
 
 
+@pytest.mark.slow
 def test_one_pair_cannot_fit_two_time_constants_as_well():
     data, _ = generate(noise_v=0.001)
     one = fit_hppc(data, CAPACITY_AH, pairs=1)
@@ -92,6 +94,7 @@ def write_csv(data: Hppc, path):
     np.savetxt(path, rows, delimiter=",", header="time_s,current_a,voltage_v", comments="", fmt="%.6f")
 
 
+@pytest.mark.slow
 def test_cli_json_and_plan_block(tmp_path):
     data, _ = generate(noise_v=0.001)
     csv = tmp_path / "hppc.csv"
@@ -111,6 +114,7 @@ def test_cli_json_and_plan_block(tmp_path):
     assert "fit error" in text.stdout and "model: thevenin" in text.stdout
 
 
+@pytest.mark.slow
 def test_bad_csv_names_file_line_and_column(tmp_path):
     csv = tmp_path / "bad.csv"
     csv.write_text("time_s,current_a,voltage_v\n0,0,350\n1,x,350\n2,0,350\n")

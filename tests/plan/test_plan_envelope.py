@@ -222,6 +222,7 @@ def test_a_comparison_plan_names_the_system_field(plan_dir: Path) -> None:
     assert "the EDS gives 140.0 kW (torque-limited for " in f.message
 
 
+@pytest.mark.slow
 def test_the_pytest_plugin_refuses_errors_and_shows_warnings_at_the_start(
         plan_dir: Path, pytester: pytest.Pytester) -> None:
     bad = truck(plan_dir, "    max_speed_rpm: 4500", "    max_speed_rpm: 3000")

@@ -58,6 +58,7 @@ def _one_cycle(basis: str):
     return setup, record
 
 
+@pytest.mark.slow
 def test_each_basis_counts_what_it_says_over_a_cycle() -> None:
     setup, terminal = _one_cycle("terminal")
     _, internal = _one_cycle("internal")

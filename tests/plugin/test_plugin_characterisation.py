@@ -16,6 +16,7 @@ import edtest.report.characterisation
 PLAN = Path(__file__).resolve().parents[2] / "testplans" / "bus_eds_map.yaml"
 
 
+@pytest.mark.slow
 def test_bus_eds_map_passes_on_sim_and_writes_its_run_folder(pytester: pytest.Pytester) -> None:
     result = pytester.runpytest_inprocess("-p", "no:hypothesispytest", "--testplan", str(PLAN),
                                           "--bench", "sim", "--report-dir", "out", "--no-pdf")

@@ -167,6 +167,7 @@ def test_a_failing_report_writer_is_shown_and_fails_the_session(
     result.stdout.fnmatch_lines(["  report: NOT WRITTEN: OSError: disk full"])
 
 
+@pytest.mark.slow
 def test_an_unexpected_run_error_fails_every_item_without_rerunning(
         pytester: pytest.Pytester, plans: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     calls = []
@@ -252,6 +253,7 @@ def test_plan_fixture_skips_without_a_testplan(pytester: pytest.Pytester) -> Non
     result.assert_outcomes(skipped=1)
 
 
+@pytest.mark.slow
 def test_a_bench_that_cannot_be_opened_exits_4(pytester: pytest.Pytester, plans: Path,
                                                monkeypatch: pytest.MonkeyPatch) -> None:
     def no_bench(bench, setup, *, meta, progress, log_dir=None, stream=None, resume=None):

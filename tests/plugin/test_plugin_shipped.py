@@ -20,6 +20,7 @@ def run_plan(pytester: pytest.Pytester, name: str) -> pytest.RunResult:
                                         "--bench", "sim")
 
 
+@pytest.mark.slow
 def test_quick_bus_plan_passes_on_sim(pytester: pytest.Pytester) -> None:
     result = run_plan(pytester, "ccbc_bus_quick")
     assert result.ret == 0, result.stdout.str()

@@ -18,6 +18,7 @@ def _plan(name: str) -> str:
     return text.replace("name: ccbc_bus_quick", f"name: {name}").replace("pdf: true", "pdf: false")
 
 
+@pytest.mark.slow
 def test_folder_of_plans_on_two_workers(pytester: pytest.Pytester) -> None:
     plans = pytester.mkdir("plans")
     for name in ("bus_a", "bus_b"):

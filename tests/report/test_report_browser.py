@@ -47,6 +47,7 @@ def depletion_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
                             plan_text="title: depletion\n", out_root=root)
 
 
+@pytest.mark.slow
 @needs_chromium
 @pytest.mark.parametrize("width_px", [1280, 820])
 def test_html_layout_in_chromium(depletion_folder: Path, width_px: int) -> None:
@@ -74,6 +75,7 @@ def _forced_break_after(pages: list, k: int) -> bool:
     ).startswith(starts)
 
 
+@pytest.mark.slow
 @needs_poppler
 def test_pdf_pages_are_neither_empty_nor_half_empty(depletion_folder: Path) -> None:
     pages = pdf_pages(depletion_folder / "report.pdf")
@@ -90,6 +92,7 @@ def test_pdf_pages_are_neither_empty_nor_half_empty(depletion_folder: Path) -> N
                 f"with no section break after it: {page.lines[-3:]}")
 
 
+@pytest.mark.slow
 @needs_poppler
 def test_no_page_holds_a_lone_leftover_table_row(depletion_folder: Path) -> None:
     pages = pdf_pages(depletion_folder / "report.pdf")
@@ -100,6 +103,7 @@ def test_no_page_holds_a_lone_leftover_table_row(depletion_folder: Path) -> None
     assert '<tbody class="keep">' in html  # a long table's last rows are kept together
 
 
+@pytest.mark.slow
 def test_html_holds_plotly_once_and_no_network_reference(depletion_folder: Path) -> None:
     html = (depletion_folder / "report.html").read_text(encoding="utf-8")
     assert len(re.findall(r"plotly\.js v\d", html)) == 1  # inlined once, not per figure

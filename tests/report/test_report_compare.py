@@ -81,6 +81,7 @@ def test_comparison_folder(entries, tmp_path: Path) -> None:
     assert doc["report"]["pdf_pages"] >= 2
 
 
+@pytest.mark.slow
 def test_unlike_entries_are_flagged(entries, tmp_path: Path) -> None:
     label, rec, m, res = entries[2]
     other = dataclasses.replace(rec, setup=dataclasses.replace(rec.setup, cycle="C-WTVC"))

@@ -44,6 +44,7 @@ def run(tmp_path_factory: pytest.TempPathFactory):
     return record, plots, {Path(s.file).name: s for s in specs}, problems
 
 
+@pytest.mark.slow
 def test_a_depletion_run_is_shown_cycle_by_cycle_not_as_one_block(run) -> None:
     record, plots, specs, _ = run
     assert "speed_run.svg" not in specs  # the whole-run speed trace is gone
@@ -60,6 +61,7 @@ def test_a_depletion_run_is_shown_cycle_by_cycle_not_as_one_block(run) -> None:
     assert np.all(record.data[:, COL_CYCLE_TIME_S] <= st.duration_s[0] + 1e-9)
 
 
+@pytest.mark.slow
 def test_the_plans_zoom_window_reaches_the_zoomed_figures(run) -> None:
     record, plots, specs, _ = run
     assert [(w.t0_s, w.t1_s) for w in plots.windows] == [
@@ -72,6 +74,7 @@ def test_the_plans_zoom_window_reaches_the_zoomed_figures(run) -> None:
     assert load_plan(REPO / "testplans" / "ccbc_bus.yaml").meta()["zoom_window_s"] == [0.0, 300.0]
 
 
+@pytest.mark.slow
 def test_limited_stretches_are_shaded_named_and_the_torque_error_explained(run) -> None:
     record, plots, specs, _ = run
     spans = limited_spans(record, slice(None), record.data[:, COL_TIME_S])
@@ -84,6 +87,7 @@ def test_limited_stretches_are_shaded_named_and_the_torque_error_explained(run) 
     assert "misses the demand by up to" in caption and "torque_max_error_nm" in caption
 
 
+@pytest.mark.slow
 def test_no_figure_has_text_outside_it_a_legend_over_data_or_a_trace_off_its_axis(run) -> None:
     _, _, specs, problems = run
     assert set(problems) == set(specs)  # every figure was checked
@@ -105,6 +109,7 @@ def test_the_layout_check_sees_the_defects_it_guards_against() -> None:
     assert any("outside the figure" in p for p in problems)
 
 
+@pytest.mark.slow
 def test_contour_labels_stay_above_the_operating_points_and_classes_differ(run) -> None:
     # the layout check above covers "label covered by markers"; the legend classes: each
     # at least twice the area and one shade darker than the one below
@@ -125,6 +130,7 @@ def html(run, tmp_path_factory: pytest.TempPathFactory) -> str:
     return (folder / "report.html").read_text(encoding="utf-8")
 
 
+@pytest.mark.slow
 def test_no_absolute_path_of_the_run_machine_in_the_report(html: str) -> None:
     package = str(Path(edtest.__file__).resolve().parent)
     assert package not in html and str(REPO) not in html
@@ -132,6 +138,7 @@ def test_no_absolute_path_of_the_run_machine_in_the_report(html: str) -> None:
     assert "edtest/data/eds/" in html  # the map as shipped, relative to the package
 
 
+@pytest.mark.slow
 def test_symbols_are_subscripted_not_underscored(html: str) -> None:
     setup = html.split("1 Test set-up")[1].split("2 Verdicts")[0]
     text = re.sub(r"<[^>]+>", "", setup)
@@ -139,6 +146,7 @@ def test_symbols_are_subscripted_not_underscored(html: str) -> None:
     assert "F·r·η<sub>T</sub>/i<sub>0</sub>" in setup
 
 
+@pytest.mark.slow
 def test_file_names_never_break_mid_word(html: str) -> None:
     css = html.split("<style>")[1].split("</style>")[0]
     rule = re.search(r"td\.filename \{([^}]*)\}", css)
@@ -147,6 +155,7 @@ def test_file_names_never_break_mid_word(html: str) -> None:
     assert '<td class="filename">signals.parquet</td>' in html
 
 
+@pytest.mark.slow
 def test_one_wording_for_the_cycles_a_run_drove(tmp_path: Path) -> None:
     from edtest.record import StopCode, StopReason
     from edtest.report import write_run_folder

@@ -31,10 +31,12 @@ def test_folder_layout(hostile_folder: Path) -> None:
     assert {p.name for p in (hostile_folder / "figures").glob("*.svg")} == EXPECTED_FIGURES
 
 
+@pytest.mark.slow
 def test_plan_copy_is_byte_identical(hostile_folder: Path) -> None:
     assert (hostile_folder / "plan.yaml").read_bytes() == HOSTILE_PLAN.encode("utf-8")
 
 
+@pytest.mark.slow
 def test_summary_is_complete(hostile_folder: Path) -> None:
     doc = json.loads((hostile_folder / "summary.json").read_text(encoding="utf-8"))
     assert doc["schema"] == "edtest.summary/1"
@@ -74,6 +76,7 @@ def test_summary_is_complete(hostile_folder: Path) -> None:
     assert max(timing["signals.mf4_done"], timing["signals.parquet_done"]) <= timing["total"]
 
 
+@pytest.mark.slow
 def test_plan_text_is_escaped_everywhere(hostile_folder: Path) -> None:
     html = (hostile_folder / "report.html").read_text(encoding="utf-8")
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
@@ -88,6 +91,7 @@ def test_plan_text_is_escaped_everywhere(hostile_folder: Path) -> None:
         assert "<script" not in svg.read_text(encoding="utf-8").lower()
 
 
+@pytest.mark.slow
 def test_html_has_the_sections_a_reader_needs(hostile_folder: Path) -> None:
     html = (hostile_folder / "report.html").read_text(encoding="utf-8")
     for text in ("Overall verdict", "FAIL", "Stop reason", "cycle count reached: 2 cycles",
@@ -101,6 +105,7 @@ def test_html_has_the_sections_a_reader_needs(hostile_folder: Path) -> None:
     assert html.count("<figcaption>") == len(EXPECTED_FIGURES)
 
 
+@pytest.mark.slow
 def test_stylesheet_is_print_ready(hostile_folder: Path) -> None:
     html = (hostile_folder / "report.html").read_text(encoding="utf-8")
     assert "size: A4" in html
@@ -117,6 +122,7 @@ def _pdf_text(pdf: Path) -> str | None:
                           capture_output=True, text=True).stdout
 
 
+@pytest.mark.slow
 def test_pdf_text_and_page_count(hostile_folder: Path) -> None:
     doc = json.loads((hostile_folder / "summary.json").read_text(encoding="utf-8"))
     pages = doc["report"]["pdf_pages"]
@@ -186,6 +192,7 @@ def test_generated_names_never_collide(tmp_path: Path) -> None:
     assert b.name == a.name + "-2"
 
 
+@pytest.mark.slow
 def test_a_run_stopped_before_its_first_sample_still_gets_a_report(tmp_path: Path) -> None:
     stop = StopReason(StopCode.FAULT, "device fault: EDS fault bit 3 during the torque step",
                       0.0, 0)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 import dataclasses
 import json
 import re
@@ -34,6 +36,7 @@ def _folder(tmp_path: Path, latency: str) -> Path:
                             plan_path=plan.path, out_root=tmp_path / latency, pdf=False)
 
 
+@pytest.mark.slow
 def test_the_identification_figure_shows_data_fit_and_result(tmp_path: Path) -> None:
     folder = _folder(tmp_path, "identify")
     assert (folder / "figures" / "latency_identification.svg").is_file()
@@ -48,6 +51,7 @@ def test_the_identification_figure_shows_data_fit_and_result(tmp_path: Path) -> 
         assert 20.0 < latency_ms < 150.0  # the realistic plant: tens of milliseconds
 
 
+@pytest.mark.slow
 def test_no_identification_figure_when_the_latencies_are_given(tmp_path: Path) -> None:
     folder = _folder(tmp_path, "given")
     assert not (folder / "figures" / "latency_identification.svg").exists()

@@ -44,6 +44,7 @@ def test_pass_map_shares_per_cell():
     np.testing.assert_array_equal(pm.share, [[0.5, 1.0], [0.0, np.nan]])
 
 
+@pytest.mark.slow
 def test_sensitivity_signs_and_text_parameters():
     x = np.arange(8, dtype=float)
     frame = _table({"p": x, "q": [1.0, 2.0] * 4, "cycle.name": ["CCBC", "C-WTVC"] * 4,

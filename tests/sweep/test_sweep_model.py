@@ -12,6 +12,7 @@ from edtest.sweep import build_variants, load_sweep
 from edtest.sweep.variants import design_points
 
 
+@pytest.mark.slow
 def test_shipped_sweep_is_payload_by_ratio_grid():
     sweep = load_sweep(SHIPPED_SWEEP)
     variants = build_variants(sweep)
@@ -143,6 +144,7 @@ def test_comparison_plan_is_refused(tmp_path):
         build_variants(load_sweep(path))
 
 
+@pytest.mark.slow
 def test_variant_key_follows_the_plan_and_its_files(tmp_path):
     plan = tmp_path / "plan.yaml"
     plan.write_text(QUICK_PLAN.read_text().replace("vehicles/ccbc_bus.yaml",
@@ -155,6 +157,7 @@ def test_variant_key_follows_the_plan_and_its_files(tmp_path):
     assert not set(keys) & set(changed)  # the base plan changed: no variant is the same
 
 
+@pytest.mark.slow
 def test_unreachable_scheduler_from_the_environment_is_one_line(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("EDTEST_SCHEDULER", "tcp://127.0.0.1:9")  # the discard port: nobody there
     path = write_sweep(tmp_path, "parameters:\n  vehicle.payload_kg: [0]\n")

@@ -17,6 +17,7 @@ from edtest.sweep import run_sweep
 from edtest.sweep.table import JOURNAL
 
 
+@pytest.mark.slow
 def test_shipped_sweep_on_a_local_cluster_writes_table_and_report(tmp_path, capsys):
     code = main(["sweep", str(SHIPPED_SWEEP), "--report-dir", str(tmp_path), "--workers", "2",
                  "--no-dashboard"])
@@ -87,6 +88,7 @@ def scheduler_address():
                 proc.kill()
 
 
+@pytest.mark.slow
 def test_distributed_scheduler_gives_the_same_table_as_the_local_run(tmp_path, scheduler_address):
     path = write_sweep(tmp_path, GRID_2X2)
     remote = run_sweep(path, report_dir=tmp_path / "remote", scheduler=scheduler_address,
@@ -103,6 +105,7 @@ def test_distributed_scheduler_gives_the_same_table_as_the_local_run(tmp_path, s
     assert len(workers) == 1 and not workers & set(pd.read_parquet(local.table)["worker"])
 
 
+@pytest.mark.slow
 def test_restart_skips_finished_variants(tmp_path):
     path = write_sweep(tmp_path, GRID_2X2.replace("[5.5, 7.5]", "[6.5]"))
     first = run_sweep(path, report_dir=tmp_path, workers=0, report=False)
@@ -123,6 +126,7 @@ def test_restart_skips_finished_variants(tmp_path):
     assert (third.ran, third.skipped) == (0, 3)
 
 
+@pytest.mark.slow
 def test_failing_and_stopped_variants_are_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch):
     import edtest.session
 
@@ -158,6 +162,7 @@ report: {pdf: false}
     assert (again.ran, again.skipped) == (2, 2) and again.ok
 
 
+@pytest.mark.slow
 def test_crashing_task_on_dask_is_recorded(tmp_path, monkeypatch):
     from edtest.sweep import execute
 
@@ -175,6 +180,7 @@ def test_crashing_task_on_dask_is_recorded(tmp_path, monkeypatch):
     assert time.perf_counter() - t0 < 120
 
 
+@pytest.mark.slow
 def test_run_folders_on_request(tmp_path):
     path = write_sweep(tmp_path, "parameters:\n  vehicle.payload_kg: [0]\nrun_folders: true\n"
                                  "report: {pdf: false}\n")
