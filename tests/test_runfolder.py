@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from stream_reader import read_recording, read_segment
 
 from edtest.errors import EdtestError, InputError
 from edtest.plan import load_plan
 from edtest.record import StopCode
 from edtest.run import journal as jr
-from edtest.run.stream import read_recording, read_segment
 from edtest.runfolder import record_from_folder, report_folder, resume_folder
 from edtest.session import BenchOptions, execute_plan
 

@@ -10,9 +10,9 @@ import time
 from pathlib import Path
 
 import pytest
+from stream_reader import read_segment
 
 from edtest.run import journal as jr
-from edtest.run.stream import read_segment
 
 REPO = Path(__file__).resolve().parents[1]
 PLAN = REPO / "testplans" / "ccbc_bus_quick.yaml"

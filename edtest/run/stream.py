@@ -4,7 +4,7 @@ A :class:`RunStream` takes the rows of each chunk the run loop recorded and writ
 worker thread, as one Arrow IPC record batch (zstd) appended to ``recording.<k>.arrows`` in the
 run folder (``k`` counts the sessions of a run: 0, then one more per ``edtest resume``). A batch
 is complete on disk or not at all to a reader: a file cut off mid-write (SIGKILL, power cut)
-reads back up to its last whole batch (:func:`read_recording`). The file is fsynced at least
+reads back up to its last whole batch (:func:`unpack_recording`). The file is fsynced at least
 every ``flush_s`` of bench time, and before each journal entry that names rows as recorded.
 
 Beside it, ``journal.jsonl`` (:mod:`edtest.run.journal`) holds one JSON object per line: the
@@ -239,53 +239,20 @@ class _CutOff(Exception):
     """A segment ends inside a batch."""
 
 
-def read_segment(path: Path) -> tuple[np.ndarray, bool]:
-    """The rows of one segment as float64[n, N_CHANNELS], and whether it was read to its end
-    (False: cut off mid-batch, e.g. by a SIGKILL; the whole batches before the cut are kept)."""
-    parts: list[np.ndarray] = []
-    complete = True
-    try:
-        for batch in _segment_batches(path):
-            block = np.empty((batch.num_rows, N_CHANNELS), dtype=np.float64)
-            for i in range(N_CHANNELS):
-                block[:, i] = batch.column(i).to_numpy()
-            parts.append(block)
-    except _CutOff:
-        complete = False
-    data = np.concatenate(parts) if parts else np.zeros((0, N_CHANNELS), dtype=np.float64)
-    return data, complete
-
-
 def _segments(folder: Path, entries: list[dict[str, Any]] | None) -> list[dict[str, Any]]:
     entries = jr.read_journal(folder) if entries is None else entries
     return [e for e in entries if e.get("kind") == "segment"]
 
 
-def read_recording(folder: Path, entries: list[dict[str, Any]] | None = None
-                   ) -> tuple[np.ndarray, bool]:
-    """Every recorded row of a run folder's segments, in order, and whether all read whole.
-
-    A resumed run's segment starts at the row its ``segment`` journal entry names: rows of the
-    earlier segment from there on (driven after the last completed cycle, then discarded) are
-    dropped.
-    """
-    data = np.zeros((0, N_CHANNELS), dtype=np.float64)
-    complete = True
-    for entry in _segments(folder, entries):
-        path = Path(folder) / entry["file"]
-        if not path.is_file():
-            complete = False
-            continue
-        rows, whole = read_segment(path)
-        complete = complete and whole
-        data = np.concatenate([data[: int(entry["first_row"])], rows])
-    return data, complete
-
-
 def unpack_recording(folder: Path, entries: list[dict[str, Any]] | None = None
                      ) -> tuple[ChannelFiles, bool]:
-    """:func:`read_recording` into one file per channel (:mod:`edtest.table`), a batch at a time:
-    the rows never sit in memory together. Returns the channels and whether all read whole."""
+    """Every recorded row of a run folder's segments, in order, into one file per channel
+    (:mod:`edtest.table`), a batch at a time: the rows never sit in memory together.
+
+    A resumed run's segment starts at the row its ``segment`` journal entry names: the rows of
+    the earlier segment from there on (driven after the last completed cycle, then discarded)
+    are dropped. A segment cut off mid-batch (a SIGKILL) keeps its whole batches. Returns the
+    channels and whether every segment read whole."""
     segments = _segments(folder, entries)
     full = bool(segments and segments[0].get("full_precision", False))
     writer = ChannelWriter(Path(folder), stream_dtypes(full))

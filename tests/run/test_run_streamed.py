@@ -6,13 +6,14 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from stream_reader import read_recording
 
 from edtest.bench.sim import SimBench
 from edtest.params import TestSetup
 from edtest.record import StopCode
 from edtest.run.loop import StreamedRecording
 from edtest.run.runner import run_test
-from edtest.run.stream import RunStream, read_recording, stored
+from edtest.run.stream import RunStream, stored
 from edtest.signals import CHANNEL_INDEX, CHANNELS, COL_TIME_S, N_CHANNELS
 from edtest.table import ChannelFiles
 
