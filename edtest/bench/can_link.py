@@ -21,6 +21,7 @@ import can
 import numpy as np
 
 from edtest.bench.base import Bench, BenchIdentity
+from edtest.bench.frame import Frame
 from edtest.bench.pacing import Pacer
 from edtest.bench.profile import BenchProfile
 from edtest.bench.safestop import SafeStopSequence
@@ -81,6 +82,7 @@ class CanLink(Bench):
                                              for c in profile.feedback})
         self._phase_tick = 0  # the step at which the current run phase started (its t = 0)
         self._modes: dict[str, str] = {}  # the mode commands last sent (logical -> state)
+        self._mode_keys = tuple(k for k in ("dyno_mode", "eds_mode", "bat_mode") if profile.has(k))
         self._bsim_ready_s: float | None = None
         self._feedback_timeout_s = timeout
         self._counter = {c.name: 0 for c in profile.commands}
@@ -160,7 +162,7 @@ class CanLink(Bench):
         """Send the command messages that are due (all of them with ``all_messages``): by step
         count (every ``cycle / dt`` steps) or, in the keeper (``by_step=False``), by wall time."""
         now = time.perf_counter()
-        modes = {k: values[k] for k in ("dyno_mode", "eds_mode", "bat_mode") if self.profile.has(k)}
+        modes = {k: values[k] for k in self._mode_keys}
         if modes != self._modes:
             self._modes = modes
             self.supervisor.forget_modes()  # each mode change gets its own echo time
@@ -175,8 +177,8 @@ class CanLink(Bench):
             self._sent_s[name], self._sent_tick[name] = now, self._tick
             data = codec.encode(values, self._counter[codec.name])
             self._counter[codec.name] += 1
-            msg = can.Message(arbitration_id=codec.frame_id, is_extended_id=codec.is_extended_id,
-                              data=data, timestamp=time.time(), is_rx=False)
+            msg = Frame(arbitration_id=codec.frame_id, is_extended_id=codec.is_extended_id,
+                        data=data, timestamp=time.time(), is_rx=False)
             try:
                 self.bus.send(msg)
             except can.CanError as error:

@@ -20,6 +20,8 @@ units is converted with the profile's ``logical = factor * dbc + offset``.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -56,6 +58,9 @@ def xor8(data: bytes) -> int:
 
 
 CHECKSUMS = {"crc8_sae_j1850": crc8_sae_j1850, "xor8": xor8}
+#: Frames (and payloads) a codec keeps by their inputs, per direction; then it starts afresh.
+_CACHED = 4096
+_ABSENT = object()  # a logical value not given
 
 
 @dataclass(frozen=True)
@@ -153,18 +158,62 @@ class MessageCodec:
             default = 0.0 if sig.minimum is None else max(0.0, sig.minimum)
             base[sig.name] = default if sig.maximum is None else min(default, sig.maximum)
         base.update(constants or {})
-        self._base = base
         self._state_value = {m.logical: dict(m.states) for m in maps if m.states}
         self._value_state = {m.logical: {v: k for k, v in m.states} for m in maps if m.states}
         self._keep_mask = b""
+        self._keep_int = 0
         self._checksum_bits = 0
+        self._checksum_frames: list[int] | None = None
+        self._checksum_to_raw: Callable[[float], int | float] = int
         if checksum_signal is not None:
             sig = message.get_signal_by_name(checksum_signal)
             self._checksum_bits = (1 << sig.length) - 1
-            raw = {s.name: 0 for s in message.signals}
+            self._checksum_to_raw = sig.conversion.numeric_scaled_to_raw
+            raw: dict[str, int | float] = {s.name: 0 for s in message.signals}
             raw[checksum_signal] = self._checksum_bits
             mask = message.encode(raw, scaling=False, strict=False)
             self._keep_mask = bytes(~b & 0xFF for b in mask)  # every bit but the checksum's
+            self._keep_int = int.from_bytes(self._keep_mask, "little")
+            # The frame of each checksum value alone (every other signal 0), as cantools encodes
+            # it; cantools itself ORs the signals' packed bits into the frame, so the frame
+            # encoded with checksum 0, ORed with the checksum's own frame, is the frame encoded
+            # with that checksum (checked once below; otherwise the frame is encoded twice).
+            table = []
+            for value in range(self._checksum_bits + 1 if self._checksum_bits <= 0xFF else 0):
+                raw[checksum_signal] = sig.conversion.numeric_scaled_to_raw(value)
+                table.append(int.from_bytes(message.encode(raw, scaling=False, strict=False), "big"))
+            probe = dict(base)
+            probe[checksum_signal] = 0
+            zero = int.from_bytes(message.encode(probe, strict=False), "big")
+            probe[checksum_signal] = self._checksum_bits
+            full = message.encode(probe, strict=False)
+            if table and int.from_bytes(full, "big") == zero | table[-1]:
+                self._checksum_frames = table
+        # The frame as a row of raw values, one per DBC signal in the DBC's order: each value is
+        # turned into its raw value by the signal's own cantools conversion (what cantools'
+        # encode does with a number), and cantools packs the row (scaling=False). Per map:
+        # (logical, signal, place in the row, states -> DBC value or None, factor, offset, lo,
+        # hi, the signal's conversion to raw).
+        signals = message.signals
+        self._names = tuple(sig.name for sig in signals)
+        place = {name: i for i, name in enumerate(self._names)}
+        to_raw = [sig.conversion.numeric_scaled_to_raw for sig in signals]
+        self._row = [to_raw[i](base[name]) for i, name in enumerate(self._names)]
+        self._encode_maps = tuple(
+            (m.logical, place[m.signal], self._state_value.get(m.logical), m.factor, m.offset,
+             -math.inf if lo is None else lo, math.inf if hi is None else hi, to_raw[place[m.signal]], m)
+            for m in maps for lo, hi in (self._ranges[m.signal],))
+        self._alive = None if alive_signal is None else (place[alive_signal], to_raw[place[alive_signal]])
+        if checksum_signal is not None:
+            self._row[place[checksum_signal]] = to_raw[place[checksum_signal]](0)
+        # Encoded frames and decoded payloads, by their raw values and their bytes: cantools'
+        # packing and decoding are pure functions of them, and a frame whose values do not
+        # change at the DBC's resolution (a constant command, a mode echo, a temperature)
+        # repeats every alive-counter cycle. (A float signal's raw value keeps the sign of -0.0,
+        # which compares equal to 0.0: a message with one packs every frame.)
+        self._cache_frames = not any(sig.is_float for sig in signals)
+        self._encoded: dict[tuple[Any, ...], bytes] = {}
+        self._decoded: dict[bytes, tuple[dict[str, Any], int | None, bool | None, int | None, int | None]] = {}
 
     # --- sending ----------------------------------------------------------------------------
     def encode(self, values: dict[str, Any], counter: int = 0, *, clip: bool = False) -> bytes:
@@ -180,39 +229,71 @@ class MessageCodec:
             True: clamp each value into its DBC signal range (a device's sensor saturates).
             False: a value outside the range raises :class:`~edtest.errors.BenchError`.
         """
-        data = dict(self._base)
-        for m in self.maps:
-            if m.logical not in values:
+        row = self._row.copy()
+        for logical, i, states, factor, offset, lo, hi, to_raw, m in self._encode_maps:
+            value = values.get(logical, _ABSENT)
+            if value is _ABSENT:
                 continue
-            value = values[m.logical]
-            if m.states:
-                dbc_value = self._state_value[m.logical][value]
+            if states is not None:
+                dbc_value = states[value]
             else:
-                dbc_value = (float(value) - m.offset) / m.factor
-                lo, hi = self._ranges[m.signal]
-                if (lo is not None and dbc_value < lo) or (hi is not None and dbc_value > hi):
-                    if not clip:
-                        raise BenchError(
-                            f"{self.name}.{m.signal}: {m.logical} = {value:g} is outside the DBC "
-                            f"range [{lo:g}, {hi:g}] (profile factor {m.factor:g}, offset {m.offset:g})"
-                        )
-                    dbc_value = min(max(dbc_value, lo if lo is not None else dbc_value),
-                                    hi if hi is not None else dbc_value)
-            data[m.signal] = dbc_value
-        if self.alive_signal is not None:
-            data[self.alive_signal] = counter % self.alive_modulo
-        # Ranges were checked above (values) and when the profile was bound (constants, states,
+                dbc_value = (float(value) - offset) / factor
+                if dbc_value < lo or dbc_value > hi:  # (no bound: an infinite one)
+                    dbc_value = self._outside(m, value, dbc_value, clip)
+            row[i] = to_raw(dbc_value)
+        if self._alive is not None:
+            i, to_raw = self._alive
+            row[i] = to_raw(counter % self.alive_modulo)
+        if not self._cache_frames:
+            return self._pack(row)
+        key = tuple(row)
+        frame = self._encoded.get(key)
+        if frame is None:
+            frame = self._pack(row)
+            if len(self._encoded) >= _CACHED:
+                self._encoded.clear()
+            self._encoded[key] = frame
+        return frame
+
+    def _outside(self, m: SignalMap, value: Any, dbc_value: float, clip: bool) -> float:
+        """A DBC value outside its signal's range: clamped into it, or the error."""
+        lo, hi = self._ranges[m.signal]
+        if not clip:
+            raise BenchError(
+                f"{self.name}.{m.signal}: {m.logical} = {value:g} is outside the DBC "
+                f"range [{lo:g}, {hi:g}] (profile factor {m.factor:g}, offset {m.offset:g})"
+            )
+        return min(max(dbc_value, lo if lo is not None else dbc_value), hi if hi is not None else dbc_value)
+
+    def _pack(self, row: list[Any]) -> bytes:
+        """cantools' frame of the raw values ``row`` (checksum 0), with its checksum."""
+        # Ranges were checked in encode (values) and when the profile was bound (constants, states,
         # counter), so cantools' own range check (strict) is not repeated on every frame.
+        data = dict(zip(self._names, row, strict=True))
+        zeroed = self.message.encode(data, scaling=False, strict=False)
         if self.checksum_signal is None:
-            return self.message.encode(data, strict=False)
-        data[self.checksum_signal] = 0
-        zeroed = self.message.encode(data, strict=False)
-        data[self.checksum_signal] = self._checksum(zeroed) & self._checksum_bits
-        return self.message.encode(data, strict=False)
+            return zeroed
+        checksum = self._checksum(zeroed) & self._checksum_bits
+        if self._checksum_frames is None:
+            data[self.checksum_signal] = self._checksum_to_raw(checksum)
+            return self.message.encode(data, scaling=False, strict=False)
+        return (int.from_bytes(zeroed, "big") | self._checksum_frames[checksum]).to_bytes(len(zeroed), "big")
 
     # --- receiving --------------------------------------------------------------------------
     def decode(self, payload: bytes) -> Decoded:
         """Decode a received payload to logical values, with counter and checksum verdict."""
+        if type(payload) is not bytes:
+            payload = bytes(payload)
+        cached = self._decoded.get(payload)
+        if cached is None:
+            cached = self._decode_dbc(payload)
+            if len(self._decoded) >= _CACHED:
+                self._decoded.clear()
+            self._decoded[payload] = cached
+        values, counter, ok, rx, calc = cached
+        return Decoded(dict(values), counter, ok, rx, calc)
+
+    def _decode_dbc(self, payload: bytes) -> tuple[dict[str, Any], int | None, bool | None, int | None, int | None]:
         phys = self.message.decode(payload, decode_choices=False, scaling=True, allow_truncated=True)
         values: dict[str, Any] = {}
         for m in self.maps:
@@ -227,13 +308,13 @@ class MessageCodec:
         if self.alive_signal is not None and self.alive_signal in phys:
             counter = int(phys[self.alive_signal])
         if self.checksum_signal is None:
-            return Decoded(values, counter, None)
+            return values, counter, None, None, None
         rx = int(phys.get(self.checksum_signal, -1))
-        keep = self._keep_mask[: len(payload)]
-        zeroed = (int.from_bytes(payload, "little") & int.from_bytes(keep, "little")).to_bytes(
-            len(payload), "little")
+        n = len(payload)
+        keep = self._keep_int if n == len(self._keep_mask) else int.from_bytes(self._keep_mask[:n], "little")
+        zeroed = (int.from_bytes(payload, "little") & keep).to_bytes(n, "little")
         calc = self._checksum(zeroed) & self._checksum_bits
-        return Decoded(values, counter, rx == calc, rx, calc)
+        return values, counter, rx == calc, rx, calc
 
     def decode_dbc(self, payload: bytes) -> dict[str, Any]:
         """All DBC signals of a payload (physical DBC units, choice names), for logs and reports."""

@@ -39,6 +39,7 @@ import can
 import numpy as np
 
 from edtest.bench.emulator_io import MODE_OF, Device, Injection, device_of, feedback_values
+from edtest.bench.frame import Frame
 from edtest.bench.profile import BenchProfile, load_profile
 from edtest.bench.sim import compiled_plant_step
 from edtest.control.system import make_control
@@ -62,6 +63,7 @@ from edtest.vectors import (
 
 #: Real time: how much missed plant time a late wake-up catches up at once, s.
 MAX_CATCHUP_S = 0.5
+_NO_KINDS: frozenset[str] = frozenset()  # the injections of a run without any
 FAULT_RESET_S = 1.0  # docs/can.md D6: idle commanded this long in valid frames clears a fault
 
 
@@ -107,6 +109,7 @@ class BenchEmulator:
                                        if self.profile.has(m)}
         self._cmd_by_id = {(c.frame_id, c.is_extended_id): c for c in self.profile.commands}
         self._full_set = frozenset(self._cmd_by_id)
+        self._device_of = {key: device_of(c) for key, c in self._cmd_by_id.items()}
         self._rx_counter: dict[tuple[int, bool], int | None] = {k: None for k in self._cmd_by_id}
         self._rx_time: dict[Device, float] = {}
         self._idle_since: dict[Device, float | None] = {}
@@ -195,7 +198,7 @@ class BenchEmulator:
         if codec is None or msg.is_error_frame or msg.is_remote_frame:
             return
         self.frames_rx += 1
-        device = device_of(codec)
+        device = self._device_of[key]
         data = bytes(msg.data)
         if len(data) != codec.message.length:
             self._fault(device, f"{codec.name}: {len(data)} bytes")
@@ -315,7 +318,8 @@ class BenchEmulator:
             if self.tick - self._fb_sent[codec.name] < self._fb_period[codec.name]:  # the first tick sends all
                 continue
             self._fb_sent[codec.name] = self.tick
-            kinds = {i.kind for i in self.injections if now >= i.at_s and i.target in ("", codec.name)}
+            kinds = ({i.kind for i in self.injections if now >= i.at_s and i.target in ("", codec.name)}
+                     if self.injections else _NO_KINDS)
             if "stop_feedback" in kinds:
                 continue
             counter = self._fb_counter[codec.name]
@@ -326,6 +330,5 @@ class BenchEmulator:
                 corrupt = bytearray(data)
                 corrupt[0] ^= 0x01  # a bit flipped on the wire
                 data = bytes(corrupt)
-            self.bus.send(can.Message(arbitration_id=codec.frame_id, data=data,
-                                      is_extended_id=codec.is_extended_id))
+            self.bus.send(Frame(arbitration_id=codec.frame_id, data=data, is_extended_id=codec.is_extended_id))
             self.frames_tx += 1

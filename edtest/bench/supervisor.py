@@ -81,6 +81,8 @@ STATUS_OF = {
     "current_limited": STATUS_CURRENT_LIMITED,
     "power_limited": STATUS_POWER_LIMITED,
 }
+#: The logical feedback values that go into the measurement vector (the others are kept only).
+_JUDGED = frozenset(MEAS_OF) | frozenset(FAULT_OF) | frozenset(STATUS_OF)
 #: Fault bit -> the run's stop code.
 STOP_CODE_OF = {
     FAULT_COMM_TIMEOUT: StopCode.COMM_TIMEOUT,
@@ -132,6 +134,10 @@ class _Stream:
 
 def _key(frame_id: int, extended: bool) -> tuple[int, bool]:
     return frame_id, extended
+
+
+def _where(codec: MessageCodec, frame_id: int) -> str:
+    return f"{codec.name} (0x{frame_id:X})"
 
 
 class Supervisor:
@@ -214,30 +220,35 @@ class Supervisor:
         if stream is None:
             return False
         codec = stream.codec
-        where = f"{codec.name} (0x{frame_id:X})"
-        t = self._t(now_s)
+        # the message's name (_where) and the run's time are formatted only for a fault's message
+        # (the run's clock counts steps: it does not move while a frame is judged)
         self._interval(stream, now_s if stamp_s is None else stamp_s, now_s)
         if len(data) != codec.message.length:
-            self.latch(FAULT_CHECKSUM, f"{where} has {len(data)} data bytes, the DBC says "
-                       f"{codec.message.length}, at t = {t:.3f} s", now_s)
+            self.latch(FAULT_CHECKSUM, f"{_where(codec, frame_id)} has {len(data)} data bytes, the DBC says "
+                       f"{codec.message.length}, at t = {self._t(now_s):.3f} s", now_s)
             return True
         decoded = codec.decode(data)
         if decoded.checksum_ok is False:
             stream.lost += 1
-            self._error(stream, FAULT_CHECKSUM, f"bad checksum in {where}: received 0x{decoded.checksum_rx:02X}, "
-                        f"computed 0x{decoded.checksum_calc:02X} over {data.hex(' ')} at t = {t:.3f} s", now_s)
+            self._error(stream, FAULT_CHECKSUM, f"bad checksum in {_where(codec, frame_id)}: received "
+                        f"0x{decoded.checksum_rx:02X}, computed 0x{decoded.checksum_calc:02X} over "
+                        f"{data.hex(' ')} at t = {self._t(now_s):.3f} s", now_s)
             return True
         stream.last_rx_s = now_s
         if decoded.counter is not None:
             last = stream.counter
             # after frames dropped by the error window, a step of 1 + (frames dropped) is no error
-            ok = last is None or any(decoded.counter == (last + 1 + k) % codec.alive_modulo
-                                     for k in range(stream.lost + 1))
+            if last is None:
+                ok = True
+            elif not stream.lost:
+                ok = decoded.counter == (last + 1) % codec.alive_modulo
+            else:
+                ok = any(decoded.counter == (last + 1 + k) % codec.alive_modulo for k in range(stream.lost + 1))
             stream.counter, stream.lost = decoded.counter, 0
             if not ok:
                 how = "stopped at" if decoded.counter == last else f"jumped {last} ->"
-                self._error(stream, FAULT_ALIVE_COUNTER, f"alive counter of {where} {how} {decoded.counter} "
-                            f"at t = {t:.3f} s", now_s)
+                self._error(stream, FAULT_ALIVE_COUNTER, f"alive counter of {_where(codec, frame_id)} {how} "
+                            f"{decoded.counter} at t = {self._t(now_s):.3f} s", now_s)
                 if self.error_window is None:
                     return True
             else:
@@ -248,12 +259,14 @@ class Supervisor:
         status = int(self.meas[MEAS_STATUS_BITS])
         for name, value in decoded.values.items():
             self.values[name] = value
+            if name not in _JUDGED:
+                continue
             if name in MEAS_OF:
                 self.meas[MEAS_OF[name]] = value
             elif name in FAULT_OF and value:
                 bit, device = FAULT_OF[name]
-                self.latch(bit, f"{device} reports a fault ({where}: {name} = {value:g}) "
-                           f"at t = {t:.3f} s", now_s)
+                self.latch(bit, f"{device} reports a fault ({_where(codec, frame_id)}: {name} = {value:g}) "
+                           f"at t = {self._t(now_s):.3f} s", now_s)
             elif name in STATUS_OF:
                 status = status | STATUS_OF[name] if value else status & ~STATUS_OF[name]
         self.meas[MEAS_STATUS_BITS] = float(status)
