@@ -78,7 +78,7 @@ class SignalMap:
     states: tuple[tuple[str, float], ...] = ()
 
 
-@dataclass
+@dataclass(slots=True)
 class Decoded:
     """One received frame, decoded.
 
@@ -213,6 +213,9 @@ class MessageCodec:
         # which compares equal to 0.0: a message with one packs every frame.)
         self._cache_frames = not any(sig.is_float for sig in signals)
         self._encoded: dict[tuple[Any, ...], bytes] = {}
+        # per map: (logical, signal, DBC value -> state or None, factor, offset)
+        self._decode_maps = tuple((m.logical, m.signal, self._value_state.get(m.logical), m.factor, m.offset)
+                                  for m in maps)
         self._decoded: dict[bytes, tuple[dict[str, Any], int | None, bool | None, int | None, int | None]] = {}
 
     # --- sending ----------------------------------------------------------------------------
@@ -296,14 +299,14 @@ class MessageCodec:
     def _decode_dbc(self, payload: bytes) -> tuple[dict[str, Any], int | None, bool | None, int | None, int | None]:
         phys = self.message.decode(payload, decode_choices=False, scaling=True, allow_truncated=True)
         values: dict[str, Any] = {}
-        for m in self.maps:
-            if m.signal not in phys:
+        for logical, signal, states, factor, offset in self._decode_maps:
+            v = phys.get(signal, _ABSENT)
+            if v is _ABSENT:
                 continue
-            v = phys[m.signal]
-            if m.states:
-                values[m.logical] = self._value_state[m.logical].get(v)
+            if states is not None:
+                values[logical] = states.get(v)
             else:
-                values[m.logical] = m.factor * float(v) + m.offset
+                values[logical] = factor * float(v) + offset
         counter = None
         if self.alive_signal is not None and self.alive_signal in phys:
             counter = int(phys[self.alive_signal])
