@@ -13,7 +13,7 @@ machine may be shared; the wall time grows with the other load, the CPU time les
 ``--repeat N`` the best of N runs is kept. The 1-minute load average is printed before and after.
 
     python benchmarks/virtual_lockstep.py                 # 50 s of cycle: about 36 k steps
-    python benchmarks/virtual_lockstep.py --cycle-s 20 --repeat 3
+    python benchmarks/virtual_lockstep.py --cycle-s 1 --identify-s 60 --repeat 5   # 6 k steps each
 
 The last line is one JSON object.
 """
@@ -36,10 +36,13 @@ from edtest.run.runner import run_test
 QUICK_PLAN = Path(__file__).resolve().parents[1] / "testplans" / "ccbc_bus_quick.yaml"
 
 
-def lockstep_run(cycle_s: float) -> dict:
-    """One lock-step run of the quick plan, its cycle phase cut to ``cycle_s``."""
+def lockstep_run(cycle_s: float, identify_s: float | None = None) -> dict:
+    """One lock-step run of the quick plan, its cycle phase cut to ``cycle_s`` (and its latency
+    identification to ``identify_s``)."""
     setup = load_plan(QUICK_PLAN).to_setup()
     setup = replace(setup, termination=replace(setup.termination, max_time_s=cycle_s))
+    if identify_s is not None:
+        setup = replace(setup, control=replace(setup.control, identify_s=identify_s))
     with tempfile.TemporaryDirectory() as logs:
         with open_bench("virtual", setup, log_dir=Path(logs)) as bench:
             t0, c0 = time.perf_counter(), time.process_time()
@@ -57,18 +60,20 @@ def lockstep_run(cycle_s: float) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--cycle-s", type=float, default=50.0, help="cycle phase kept, s")
+    parser.add_argument("--identify-s", type=float, default=None,
+                        help="latency identification, s (default: the plan's 300 s)")
     parser.add_argument("--repeat", type=int, default=1, help="runs; the best is kept")
     args = parser.parse_args()
     load0 = os.getloadavg()[0]
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"Python {platform.python_version()}; load average {load0:.2f}")
-    runs = [lockstep_run(args.cycle_s) for _ in range(max(1, args.repeat))]
+    runs = [lockstep_run(args.cycle_s, args.identify_s) for _ in range(max(1, args.repeat))]
     for r in runs:
         print(f"lock-step virtual, quick plan cut to {args.cycle_s:g} s of cycle: {r['steps']} steps, "
               f"{r['frames']} frames in {r['wall_s']} s ({r['cpu_s']} s CPU): {r['steps_per_s']} steps/s, "
               f"{r['frames_per_s']} frames/s ({r['cpu_steps_per_s']} steps/s of CPU time)")
     best = max(runs, key=lambda r: r["steps_per_s"])
-    result = {"cycle_s": args.cycle_s, "runs": len(runs), **best,
+    result = {"cycle_s": args.cycle_s, "identify_s": args.identify_s, "runs": len(runs), **best,
               "best_cpu_steps_per_s": max(r["cpu_steps_per_s"] for r in runs),
               "load_before": round(load0, 2), "load_after": round(os.getloadavg()[0], 2)}
     print(f"load average after: {result['load_after']:.2f}")

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import copy
+import random
+
+import can
 import cantools
 import pytest
 
 from edtest.bench.codec import crc8_sae_j1850, xor8
+from edtest.bench.frame import Frame
 from edtest.bench.profile import DEFAULT_DBC_PATH, load_profile
 from edtest.errors import BenchError
 
@@ -132,3 +137,54 @@ def test_decode_dbc_names_every_signal_with_choices() -> None:
     assert signals["DynoCmd_Mode"] == "RampDown"
     assert signals["DynoCmd_AliveCounter"] == 2
     assert signals["DynoCmd_SpeedSetpoint"] == pytest.approx(10.0)
+
+
+def _reference_frame(codec, values: dict, counter: int) -> bytes:
+    """The frame as cantools encodes it with every value scaled by cantools, the checksum
+    computed over the frame encoded with checksum 0 and the frame encoded again with it."""
+    data = {s.name: 0.0 if s.minimum is None else min(max(0.0, s.minimum), s.maximum or 0.0)
+            for s in codec.message.signals}
+    for m in codec.maps:
+        if m.logical in values:
+            v = values[m.logical]
+            data[m.signal] = dict(m.states)[v] if m.states else (float(v) - m.offset) / m.factor
+    data[codec.alive_signal] = counter % codec.alive_modulo
+    data[codec.checksum_signal] = 0
+    zeroed = codec.message.encode(data, strict=False)
+    data[codec.checksum_signal] = crc8_sae_j1850(zeroed)
+    return codec.message.encode(data, strict=False)
+
+
+def test_frames_are_cantools_frames_whether_packed_or_kept() -> None:
+    """The codec packs raw values and ORs in the checksum's own frame, and keeps the frames it
+    packed: every frame equals the one cantools encodes from the scaled values, twice over."""
+    rng = random.Random(7)
+    for codec in PROFILE.commands + PROFILE.feedback:
+        for _ in range(300):
+            values = {}
+            for m in codec.maps:
+                if m.states:
+                    values[m.logical] = rng.choice([s for s, _ in m.states])
+                else:
+                    sig = codec.message.get_signal_by_name(m.signal)
+                    lo, hi = sig.minimum * m.factor + m.offset, sig.maximum * m.factor + m.offset
+                    values[m.logical] = rng.choice([lo, hi, 0.0, -0.0, round(rng.uniform(lo, hi), 1),
+                                                    rng.uniform(lo, hi)])
+            counter = rng.randrange(64)
+            expected = _reference_frame(codec, values, counter)
+            assert codec.encode(values, counter) == expected, (codec.name, values, counter)
+            assert codec.encode(values, counter) == expected  # kept
+            decoded = codec.decode(expected)
+            decoded.values.clear()  # a caller's change does not reach the kept decode
+            assert codec.decode(expected).values == codec.decode(bytes(bytearray(expected))).values != {}
+
+
+def test_a_frame_copies_as_a_message_does() -> None:
+    """The virtual bus deep-copies every frame it carries: a Frame's copy is the message's."""
+    fields = dict(arbitration_id=0x110, is_extended_id=False, data=b"\x01\x02\x03", timestamp=12.5,
+                  is_rx=False, channel="lab")
+    frame, message = Frame(**fields), can.Message(**fields)
+    a, b = copy.deepcopy(frame), copy.deepcopy(message)
+    assert type(a) is can.Message and a.equals(b, timestamp_delta=None) and a.channel == b.channel
+    assert all(getattr(a, slot) == getattr(b, slot) for slot in can.Message.__slots__ if slot != "__weakref__")
+    assert a.data is not frame.data
