@@ -1,7 +1,8 @@
 """The CAN bench loop: real-time lateness at 10 ms and 1 ms steps, lock-step wall time.
 
 Run: ``python benchmarks/can_loop.py`` (``--seconds 20`` per real-time case by default,
-``--quick`` for 3 s each and no lock-step plan run).
+``--quick`` for 3 s each and no lock-step plan run, ``--lockstep-only`` for part 3 alone;
+``benchmarks/virtual_lockstep.py`` gives lock-step steps/s and frames/s on a shorter run).
 
 1. Real time on ``--bench virtual``, the control loop itself: the CCBC bus test (``edtest.params``
    defaults, preview control) driven through ``edtest.run.block.run_block`` (the generic loop: the shared
@@ -120,23 +121,21 @@ def lockstep_quick_plan() -> dict:
             t0 = time.perf_counter()
             with open_bench(spec, setup, log_dir=Path(logs)) as bench:
                 record = run_test(setup, bench)
+                ticks = getattr(bench, "_tick", record.n_steps)  # CAN: every exchange (identification too)
             wall = time.perf_counter() - t0
         out[spec] = {"wall_s": round(wall, 2), "steps": record.n_steps, "stop": record.stop.code.name,
                      "us_per_step": round(wall / record.n_steps * 1e6, 1)}
         if spec == "virtual":
-            out[spec]["frames"] = record.extras["can_frames"]
+            frames = record.extras["can_frames"]
+            out[spec]["frames"] = frames
+            out[spec]["bench_steps"] = ticks
+            out[spec]["steps_per_s"] = round(ticks / wall)
+            out[spec]["frames_per_s"] = round((frames["tx"] + frames["rx"]) / wall)
     return out
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--seconds", type=float, default=20.0, help="wall time per real-time case")
-    parser.add_argument("--quick", action="store_true", help="3 s cases, no lock-step plan run")
-    args = parser.parse_args()
-    seconds = 3.0 if args.quick else args.seconds
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
-          f"Python {platform.python_version()}; load average {os.getloadavg()[0]:.2f}")
-    result: dict = {"realtime_seconds": seconds}
+def _realtime_cases(seconds: float, result: dict) -> None:
+    """Parts 1 and 2: the real-time control loop and run_test end to end."""
     with tempfile.TemporaryDirectory() as folder:
         cases = [("rt_10ms", 0.010, None), ("rt_1ms", 0.001, None),
                  ("rt_1ms_1ms_frames", 0.001, fast_frames_profile(0.001, Path(folder)))]
@@ -153,13 +152,27 @@ def main() -> None:
         print(f"real time, run_test end to end, step {r['dt_ms']:g} ms: {r['steps']} steps, "
               f"{r['stop_message']}; lateness p50 {r['p50_us']} us, p99 {r['p99_us']} us, "
               f"max {r['max_us']} us; {r['stalls']} stalls bridged, longest {r['stall_max_ms']} ms")
-    if not args.quick:
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seconds", type=float, default=20.0, help="wall time per real-time case")
+    parser.add_argument("--quick", action="store_true", help="3 s cases, no lock-step plan run")
+    parser.add_argument("--lockstep-only", action="store_true", help="only the lock-step plan run (part 3)")
+    args = parser.parse_args()
+    seconds = 3.0 if args.quick else args.seconds
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
+          f"Python {platform.python_version()}; load average {os.getloadavg()[0]:.2f}")
+    result: dict = {"realtime_seconds": seconds}
+    if not args.lockstep_only:
+        _realtime_cases(seconds, result)
+    if not args.quick or args.lockstep_only:
         q = lockstep_quick_plan()
         result["lockstep_quick_plan"] = q
+        v = q["virtual"]
         print(f"quick plan (torque step + 1 CCBC): sim {q['sim']['wall_s']} s, virtual lock-step "
-              f"{q['virtual']['wall_s']} s for {q['virtual']['steps']} steps "
-              f"({q['virtual']['us_per_step']} us/step, {q['virtual']['frames']['tx']} frames out, "
-              f"{q['virtual']['frames']['rx']} in)")
+              f"{v['wall_s']} s for {v['steps']} steps ({v['us_per_step']} us/step; {v['bench_steps']} bench "
+              f"steps, {v['steps_per_s']} steps/s, {v['frames_per_s']} frames/s; {v['frames']['tx']} frames out, {v['frames']['rx']} in)")
     print(json.dumps(result))
 
 
