@@ -1,8 +1,9 @@
 """Whole runs on ``--bench virtual``: the quick CCBC plan as on ``sim``, and an abort kept as such.
 
-The quick plan (torque step + one CCBC cycle, 131 k control steps) passes every frame through
-python-can's virtual interface in lock-step: about a minute on this machine (the CAN libraries'
-per-frame cost, 9 frames a step), against under a second on ``sim``.
+The quick plan (the latency identification, the torque step and one CCBC cycle: 162 k bench
+steps) passes every frame through python-can's virtual interface in lock-step: about 80 s on this
+machine, about 2,000 steps and 20,000 frames a second (``python benchmarks/virtual_lockstep.py``;
+the CAN libraries' per-frame cost, 10 frames a step), against under a second on ``sim``.
 """
 
 from __future__ import annotations
