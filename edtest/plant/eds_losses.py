@@ -6,7 +6,12 @@ Torque ripple
     mismatch): T(theta_e) = T (1 + a_a sin n_a theta_e + a_b sin n_b theta_e), theta_e = p phi
     (p pole pairs). Over a sub-step the mean of sin(n theta) from theta_0 to theta_0 + D is
     (cos n theta_0 - cos n(theta_0 + D)) / (n D) (``ripple_mean``): exact for the sub-step and
-    free of aliasing at high speed, where the ripple's frequency passes the sub-step's.
+    free of aliasing at high speed, where the ripple's frequency passes the sub-step's. The
+    ripple repeats every mechanical revolution when both orders times the pole pairs are whole
+    numbers (``ripple_period_rad``: 2 pi), so the ripple is evaluated on the rotor angle taken
+    modulo one revolution at the start of each control step: the cosines keep small arguments
+    (a depletion run turns the rotor 2e6 rad, 48 phi = 1e8 rad, past glibc's fast argument
+    reduction, where a cos costs 4 times as much), and the phase is as exact as before.
 
 No-load (drag) torque
     With zero current a PMSM still turns against bearing friction, windage and the iron loss the
@@ -39,6 +44,26 @@ from numba.extending import register_jitable
 DRAG_FADE_RADPS = 0.5
 #: Temperature coefficient of copper's resistance at 20 degC, 1/K (IEC 60028).
 ALPHA_COPPER_PER_K = 3.93e-3
+
+
+def ripple_period_rad(pole_pairs: float, order_a: float, order_b: float) -> float:
+    """The rotor angle after which the torque ripple repeats, rad: 2 pi when ``pole_pairs``
+    times each order is a whole number (the harmonics of a mechanical revolution), else 0 (no
+    period: the ripple is evaluated on the unwrapped angle)."""
+    for order in (order_a, order_b):
+        k = pole_pairs * order
+        if k != round(k):
+            return 0.0
+    return 2.0 * math.pi
+
+
+@register_jitable
+def revolution_angle(angle_rad: float, period_rad: float) -> float:
+    """``angle_rad`` modulo ``period_rad`` in [0, period), or the angle itself when the period
+    is 0, rad."""
+    if period_rad > 0.0:
+        return angle_rad - period_rad * math.floor(angle_rad / period_rad)
+    return angle_rad
 
 
 @register_jitable

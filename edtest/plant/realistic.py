@@ -25,7 +25,7 @@ The parameters are the float vector ``q`` (``Q_*``) built by ``realistic_params`
 ``PlantState``, so the compiled kernel, the Python path and the bench emulator run this code.
 
 Speed: the sub-step loop is most of the simulated bench's time. It is bound by its loop-carried
-chain, rotor angle -> ripple (4 libm cos, a division) -> EDS torque -> shaft step -> speed ->
+chain, rotor angle -> ripple (4 libm cos of the angle within a revolution, a division) -> EDS torque -> shaft step -> speed ->
 angle, and by the drag's division and square root on the speed: about 50 ns a sub-step on a
 2.6 GHz core, 10 a tick. Every operation there is the model's, in its order (the compiled and
 the Python paths must give the same bits), so it is not reordered; what is not on that chain is
@@ -58,7 +58,9 @@ from edtest.plant.eds_losses import (
     floored_dc_w,
     noload_dc_w,
     resistance_ohm,
+    revolution_angle,
     ripple_mean,
+    ripple_period_rad,
 )
 from edtest.plant.sensors import encoder_counts, encoder_speed_rpm, normal, seed_state
 from edtest.plant.shaft import N_SHAFT_ZOH, damping_nm_s_per_rad, shaft_step, shaft_zoh
@@ -86,7 +88,7 @@ from edtest.vectors import (
  Q_SPEED_GATE_N, Q_SPEED_NOISE_RPM, Q_D_TQ, Q_TQ_SAMPLE_N, Q_TQ_NOISE_NM, Q_V_NOISE, Q_I_NOISE,
  Q_D_DC, Q_EDS_TMAX, Q_EDS_PMAX, Q_EDS_WMAX, Q_EDS_TREGEN, Q_EDS_PREGEN, Q_DYNO_WMAX,
  Q_DYNO_TMAX, Q_KT, Q_R_REF, Q_INV_SHARE, Q_WIND_R, Q_WIND_C, Q_INV_R, Q_INV_C, Q_COOLANT_C,
- Q_GB_RATIO, Q_GB_EFF, Q_ZOH) = range(55)
+ Q_GB_RATIO, Q_GB_EFF, Q_RIPPLE_PERIOD, Q_ZOH) = range(56)
 N_Q = Q_ZOH + N_SHAFT_ZOH
 
 #: State of the realistic plant (``PlantState.z``).
@@ -119,6 +121,7 @@ def realistic_params(bp: BenchPlantParams, eds: EdsParams, dyno: DynoParams,
     q[Q_RIPPLE_A] = le.ripple_a_pct / 100.0
     q[Q_RIPPLE_NB] = le.ripple_b_order
     q[Q_RIPPLE_B] = le.ripple_b_pct / 100.0
+    q[Q_RIPPLE_PERIOD] = ripple_period_rad(le.pole_pairs, le.ripple_a_order, le.ripple_b_order)
     q[Q_FRICTION_NM] = le.friction_nm
     q[Q_WINDAGE] = le.windage_nm_per_radps2
     q[Q_IRON_W] = le.noload_iron_loss_w
@@ -275,11 +278,13 @@ def realistic_tick(q: np.ndarray, map_n: np.ndarray, map_t: np.ndarray, map_eta:
     sum_pdrag = 0.0
     dyno_limited = False
     tc = k_s * th + c_s * (w1 - w2)
+    # the ripple's angle: the rotor angle modulo its period (small cos arguments), advanced as phi
+    phi_r = revolution_angle(phi, q[Q_RIPPLE_PERIOD])
     for _ in range(n_sub):
         te_mean = target + (te - target) * g_eds
         te = target + (te - target) * d_eds
         drag = drag_torque_nm(w1, friction, windage, iron, w_max)
-        rip = ripple_mean(pp * phi, pp * w1 * h, n_a, a_a, n_b, a_b)
+        rip = ripple_mean(pp * phi_r, pp * w1 * h, n_a, a_a, n_b, a_b)
         t_out = te_mean * (1.0 + rip) - drag
         wref = lowpass(wref, w_cmd, d_sp)
         ff = feedforward_at(ring, i_write, i_read, tc, ff, d_ff)
@@ -293,6 +298,7 @@ def realistic_tick(q: np.ndarray, map_n: np.ndarray, map_t: np.ndarray, map_eta:
         w1n, w2, th = shaft_step(q, Q_ZOH, w1, w2, th, t_out, tdm)
         w_sum = w1 + w1n
         phi += half_h * w_sum
+        phi_r += half_h * w_sum
         sum_te += te_mean
         sum_drag += drag
         sum_pe += te_mean * 0.5 * w_sum

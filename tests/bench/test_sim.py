@@ -129,7 +129,8 @@ def test_compiled_plant_step_is_plant_step():
 
 
 def _far_turned(bench):
-    """The rotor 6e6 rad on: the ripple's cos arguments (24 and 48 phi) past glibc's fast range."""
+    """The rotor 6e6 rad on, as late in a depletion run: the ripple's angle is taken within a
+    revolution from it, the encoder counts it whole."""
     from edtest.plant.realistic import Q_CPR, Z_COUNTS, Z_PHI
     from edtest.plant.sensors import encoder_counts
 
@@ -139,7 +140,7 @@ def _far_turned(bench):
 
 @pytest.mark.slow
 def test_realistic_plant_identical_with_a_far_turned_rotor():
-    """Late in a depletion run the rotor angle is large (slow libm cos): still bit for bit."""
+    """Late in a depletion run the rotor angle is large: still bit for bit."""
     setup = replace(TestSetup(), bench_plant=REALISTIC_PLANT)
     runs = [run(setup, path, _far_turned) for path in ("compiled", "python", "plain")]
     assert all(r == (N, 0) for r, _ in runs)

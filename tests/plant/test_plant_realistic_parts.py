@@ -13,7 +13,9 @@ from edtest.plant.eds_losses import (
     floored_dc_w,
     noload_dc_w,
     resistance_ohm,
+    revolution_angle,
     ripple_mean,
+    ripple_period_rad,
 )
 from edtest.plant.sensors import (
     encoder_counts,
@@ -127,6 +129,30 @@ def test_ripple_mean_is_the_exact_mean_over_the_substep():
     assert ripple_mean(th0, d, 6.0, a6, 12.0, a12) == pytest.approx(numeric, rel=1e-6)
     # far above the sub-step's frequency the ripple averages away
     assert abs(ripple_mean(0.1, 100.0, 6.0, a6, 12.0, a12)) < 1e-4
+
+
+def test_the_ripple_on_the_angle_within_a_revolution_is_the_ripple_on_the_whole_angle():
+    """A rotor turned 2e6 rad (late in a depletion run): the ripple evaluated on the angle within
+    one revolution equals the ripple on the whole angle (the orders times the pole pairs are whole
+    numbers) to the precision the whole angle itself carries (2e6 rad: 4.7e-10 rad)."""
+    pp, h = 4.0, 1e-3
+    period = ripple_period_rad(pp, 6.0, 12.0)
+    assert period == 2.0 * math.pi
+    for phi in (0.0, 1.0, 2.0 * math.pi, 123.456, 2.0e6 + 0.7, -3.0):
+        phi_r = revolution_angle(phi, period)
+        assert 0.0 <= phi_r < period
+        assert math.isclose(math.cos(phi_r), math.cos(phi), abs_tol=1e-9)
+        for w in (0.5, 200.0):
+            whole = ripple_mean(pp * phi, pp * w * h, 6.0, 0.01, 12.0, 0.005)
+            within = ripple_mean(pp * phi_r, pp * w * h, 6.0, 0.01, 12.0, 0.005)
+            # each sine's mean moves by at most 2 a eps / (w h) for an angle error eps: the
+            # whole angle's few ulps (the in-revolution angle is exact to its own ulps)
+            eps = 4.0 * math.ulp(phi) + 4.0 * math.ulp(period)
+            assert abs(within - whole) <= 2.0 * (0.01 + 0.005) * eps / (w * h)
+    # an order that is no whole harmonic of a revolution: no period, the whole angle is kept
+    assert ripple_period_rad(4.0, 6.1, 12.0) == 0.0 and ripple_period_rad(3.0, 1.0, 2.5) == 0.0
+    assert ripple_period_rad(2.0, 1.5, 3.0) == 2.0 * math.pi  # 2 x 1.5 = 3: whole
+    assert revolution_angle(2.0e6, 0.0) == 2.0e6
 
 
 def test_drag_torque_opposes_motion_and_matches_the_map_loss_model():
