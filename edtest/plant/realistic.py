@@ -25,11 +25,12 @@ The parameters are the float vector ``q`` (``Q_*``) built by ``realistic_params`
 ``PlantState``, so the compiled kernel, the Python path and the bench emulator run this code.
 
 Speed: the sub-step loop is most of the simulated bench's time. It is bound by its loop-carried
-chain, rotor angle -> ripple (4 libm cos of the angle within a revolution, a division) -> EDS torque -> shaft step -> speed ->
-angle, and by the drag's division and square root on the speed: about 50 ns a sub-step on a
-2.6 GHz core, 10 a tick. Every operation there is the model's, in its order (the compiled and
-the Python paths must give the same bits), so it is not reordered; what is not on that chain is
-kept out of the loop (parameters read once a tick, no integer division per sub-step).
+chain, rotor angle -> ripple (4 libm cos of the angle within a revolution, a division) -> EDS
+torque -> shaft step -> speed -> angle, and by the drag's division and square root on the
+speed: about 50 ns a sub-step on a 2.6 GHz core, 10 a tick. Every operation there is the
+model's, in its order (the compiled and the Python paths must give the same bits), so it is not
+reordered; what is not on that chain is kept out of the loop (parameters read once a tick, no
+integer division per sub-step).
 """
 
 from __future__ import annotations
