@@ -86,7 +86,10 @@ def _guard_cache(kernel: Callable) -> None:
     path = getattr(cache, "cache_path", None)
     if not path:
         return
-    stamp = Path(path) / "edtest_sim_kernel.sha256"
+    # one stamp per compiled function: the kernel and the plant tick share the cache folder,
+    # and a stamp the one wrote must not pass the other's stale cache
+    name = getattr(getattr(kernel, "py_func", None), "__name__", "kernel")
+    stamp = Path(path) / f"edtest_{name}.sha256"
     current = _sources_hash()
     try:
         if not stamp.is_file() or stamp.read_text().strip() != current:

@@ -59,10 +59,10 @@ def ripple_period_rad(pole_pairs: float, order_a: float, order_b: float) -> floa
 
 @register_jitable
 def revolution_angle(angle_rad: float, period_rad: float) -> float:
-    """``angle_rad`` modulo ``period_rad`` in [0, period), or the angle itself when the period
-    is 0, rad."""
+    """``angle_rad`` modulo ``period_rad`` in [0, period] (Python's float modulo: exact, NaN
+    stays NaN), or the angle itself when the period is 0, rad."""
     if period_rad > 0.0:
-        return angle_rad - period_rad * math.floor(angle_rad / period_rad)
+        return angle_rad % period_rad
     return angle_rad
 
 

@@ -164,3 +164,37 @@ def test_realistic_kernel_in_chunks_is_one_block():
         k += size
     assert python_block(bench, block[k:], N - k, control, out[k:]) == (N - k, 0)
     assert r1 == (N, 0) and np.array_equal(out, whole)
+
+
+def test_each_compiled_function_guards_its_own_cache(tmp_path, monkeypatch):
+    """The kernel and the plant tick share the cache folder: the stamp one of them wrote after a
+    source change must not pass the other's stale cache (the plant tick of an older Q layout
+    read garbage from the new parameter vector)."""
+    import edtest.bench.sim as sim
+
+    class Cache:
+        cache_path = str(tmp_path)
+
+        def __init__(self):
+            self.flushed = 0
+
+        def flush(self):
+            self.flushed += 1
+
+    def compiled(name):
+        def py_func():
+            pass
+        py_func.__name__ = name
+        return type("Dispatcher", (), {"py_func": py_func, "_cache": Cache()})()
+
+    kernel, tick = compiled("_sim_loop"), compiled("_plant_tick")
+    monkeypatch.setattr(sim, "_sources_hash", lambda: "old")
+    sim._guard_cache(kernel)
+    sim._guard_cache(tick)
+    assert (kernel._cache.flushed, tick._cache.flushed) == (1, 1)
+    monkeypatch.setattr(sim, "_sources_hash", lambda: "new")  # a source changed
+    sim._guard_cache(kernel)
+    sim._guard_cache(tick)
+    assert (kernel._cache.flushed, tick._cache.flushed) == (2, 2)
+    sim._guard_cache(tick)  # unchanged since: the cache is kept
+    assert tick._cache.flushed == 2

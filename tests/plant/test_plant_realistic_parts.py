@@ -140,7 +140,7 @@ def test_the_ripple_on_the_angle_within_a_revolution_is_the_ripple_on_the_whole_
     assert period == 2.0 * math.pi
     for phi in (0.0, 1.0, 2.0 * math.pi, 123.456, 2.0e6 + 0.7, -3.0):
         phi_r = revolution_angle(phi, period)
-        assert 0.0 <= phi_r < period
+        assert 0.0 <= phi_r < period and phi_r == math.fmod(phi, period) % period  # exact
         assert math.isclose(math.cos(phi_r), math.cos(phi), abs_tol=1e-9)
         for w in (0.5, 200.0):
             whole = ripple_mean(pp * phi, pp * w * h, 6.0, 0.01, 12.0, 0.005)
@@ -153,6 +153,7 @@ def test_the_ripple_on_the_angle_within_a_revolution_is_the_ripple_on_the_whole_
     assert ripple_period_rad(4.0, 6.1, 12.0) == 0.0 and ripple_period_rad(3.0, 1.0, 2.5) == 0.0
     assert ripple_period_rad(2.0, 1.5, 3.0) == 2.0 * math.pi  # 2 x 1.5 = 3: whole
     assert revolution_angle(2.0e6, 0.0) == 2.0e6
+    assert math.isnan(revolution_angle(math.nan, period))  # a plant gone NaN is not a crash here
 
 
 def test_drag_torque_opposes_motion_and_matches_the_map_loss_model():
