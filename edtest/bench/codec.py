@@ -63,6 +63,14 @@ _CACHED = 4096
 _ABSENT = object()  # a logical value not given
 
 
+def _keep(store: dict[Any, Any], key: Any, value: Any) -> Any:
+    """``value``, kept in ``store`` under ``key``; a full store (:data:`_CACHED`) starts afresh."""
+    if len(store) >= _CACHED:
+        store.clear()
+    store[key] = value
+    return value
+
+
 @dataclass(frozen=True)
 class SignalMap:
     """One logical signal carried by one DBC signal.
@@ -252,10 +260,7 @@ class MessageCodec:
         key = tuple(row)
         frame = self._encoded.get(key)
         if frame is None:
-            frame = self._pack(row)
-            if len(self._encoded) >= _CACHED:
-                self._encoded.clear()
-            self._encoded[key] = frame
+            frame = _keep(self._encoded, key, self._pack(row))
         return frame
 
     def _outside(self, m: SignalMap, value: Any, dbc_value: float, clip: bool) -> float:
@@ -289,10 +294,7 @@ class MessageCodec:
             payload = bytes(payload)
         cached = self._decoded.get(payload)
         if cached is None:
-            cached = self._decode_dbc(payload)
-            if len(self._decoded) >= _CACHED:
-                self._decoded.clear()
-            self._decoded[payload] = cached
+            cached = _keep(self._decoded, payload, self._decode_dbc(payload))
         values, counter, ok, rx, calc = cached
         return Decoded(dict(values), counter, ok, rx, calc)
 
