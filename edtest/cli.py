@@ -174,8 +174,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fsync the streamed recording at least every this much bench time, s "
                         "(default 5)")
     p.add_argument("--full-precision", action="store_true",
-                   help="record every channel in float64 (default: float32 where the sensors' "
-                        "resolution allows, time base and SOC in float64)")
+                   help="record every channel in float64, unrounded (default: float32 on each "
+                        "channel's storage grid, edtest/signals.py; the time base in float64)")
     p.set_defaults(func=_run)
 
     p = sub.add_parser("conformance", help="test a bench's devices against docs/can.md (real time)")

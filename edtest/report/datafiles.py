@@ -62,8 +62,8 @@ def channel_dtypes(record: RunRecord, float_dtype: type) -> list[np.dtype]:
 
 def stored_dtypes(record: RunRecord) -> list[np.dtype]:
     """Storage type per channel of both files: whole-number counters/bits as uint32, the time
-    base in float64, the other channels in float32 (their sensors resolve far less than
-    float32's 6e-8), or all in float64 when the run asked for full precision
+    base in float64, the other channels in float32 (on their storage grids,
+    :func:`edtest.run.stream.stored`), or all in float64 when the run asked for full precision
     (``record.meta["full_precision"]``, ``--full-precision``)."""
     floats = stream_dtypes(bool(record.meta.get("full_precision", False)))
     return [dt if dt.kind == "u" else floats[i]
