@@ -8,9 +8,9 @@ quantum, a power of two in the channel's unit, then as float32 (:func:`edtest.ru
 For the quantities the bench's DBC carries at 0.1 (rpm, N*m, V, A, degC) the quantum is
 2**-7 = 0.0078, the largest power of two finer than a tenth of that step: a value decoded from
 CAN moves by at most 0.0039 (4 % of one DBC step), the simulated sensors' noise (0.5 rpm, ...)
-spans a hundred quanta, so nothing a sensor resolves is lost. Vehicle speeds are kept to
-2**-12 km/h (0.24 m/h), powers to 1 W. The bits below the grid carry only noise and cost a
-third of the disk (a sample's low mantissa bits are then zero, which the files' byte-split
+spans about 64 quanta, so nothing a sensor resolves is lost. Vehicle speeds are kept to
+2**-12 km/h (0.24 m/h), powers to 1 W. The bits below the grid carry only noise and cost about
+half the disk (a sample's low mantissa bits are then zero, which the files' byte-split
 compression stores in almost nothing). A quantum of 0 keeps the channel's float32 as it is:
 the time bases (float64 for the time), the counters and the SOC, a model state the stop rules
 compare. ``--full-precision`` stores every channel in float64, unrounded.

@@ -238,12 +238,8 @@ class Supervisor:
         if decoded.counter is not None:
             last = stream.counter
             # after frames dropped by the error window, a step of 1 + (frames dropped) is no error
-            if last is None:
-                ok = True
-            elif not stream.lost:
-                ok = decoded.counter == (last + 1) % codec.alive_modulo
-            else:
-                ok = any(decoded.counter == (last + 1 + k) % codec.alive_modulo for k in range(stream.lost + 1))
+            # (the counter is last + 1 + k for some k in 0 .. lost, modulo the counter's range)
+            ok = last is None or (decoded.counter - last - 1) % codec.alive_modulo <= stream.lost
             stream.counter, stream.lost = decoded.counter, 0
             if not ok:
                 how = "stopped at" if decoded.counter == last else f"jumped {last} ->"
