@@ -41,8 +41,8 @@ LAYERS: dict[str, int] = {
     "shipped": 0,  # where the shipped cycles and plans are (checkout or installed package)
     "data": 0,  # edtest/data/eds/make_map.py: a script that writes the shipped map
     "cycles": 1,
-    "vehicle": 2,
-    "plant": 3,
+    "plant": 2,  # the physics of the bench's devices (EDS envelope, battery, dyno)
+    "vehicle": 3,  # the demand: the vehicle model, its regen limit and flags on the EDS envelope
     "control": 4,
     "bench": 5,
     "emulator": 11,  # `python -m edtest.emulator` before it became edtest/emulate.py: a root

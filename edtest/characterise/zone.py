@@ -28,6 +28,7 @@ import numpy as np
 
 from edtest.constants import RPM_PER_RADPS
 from edtest.params import EdsParams
+from edtest.plant.eds import torque_envelope_nm
 
 QUADRANTS = ("motoring", "generating")
 
@@ -94,12 +95,22 @@ def field_at(sl: SpeedLines, quadrant: str, speed_rpm: np.ndarray,
 
 
 def envelope_limit_nm(speed_rpm: np.ndarray, eds: EdsParams, quadrant: str) -> np.ndarray:
-    """|T_lim(N)| of the declared envelope, N*m (0 at and above the maximum speed)."""
-    w = np.maximum(np.asarray(speed_rpm, dtype=float) / RPM_PER_RADPS, 1e-12)
-    if quadrant == "motoring":
-        lim = np.minimum(eds.max_torque_nm, eds.max_power_w / w)
-        return np.where(w >= eds.max_speed_rpm / RPM_PER_RADPS, 0.0, lim)
-    return np.minimum(eds.max_regen_torque_nm, eds.max_regen_power_w / w)
+    """|T_lim(N)| of the declared envelope, N*m (motoring: 0 at and above the maximum speed).
+
+    Parameters
+    ----------
+    speed_rpm
+        Speeds, rpm.
+    eds
+        The EDS whose envelope (:func:`edtest.plant.eds.torque_envelope_nm`) is taken.
+    quadrant
+        ``"motoring"`` (the limit of T > 0) or ``"generating"`` (of -T, T < 0).
+    """
+    t_max, t_min = torque_envelope_nm(np.asarray(speed_rpm, dtype=float) / RPM_PER_RADPS,
+                                      eds.max_torque_nm, eds.max_power_w,
+                                      eds.max_speed_rpm / RPM_PER_RADPS, eds.max_regen_torque_nm,
+                                      eds.max_regen_power_w)
+    return t_max if quadrant == "motoring" else -t_min
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,7 @@ demand of the cycle with the EDS envelope at each sample (:class:`Context`, SI).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
@@ -14,6 +15,7 @@ from edtest.constants import J_PER_KWH, PCT_PER_UNIT
 from edtest.errors import PlanError
 from edtest.params import TestSetup
 from edtest.plan.yamlfile import PathKey, dotted
+from edtest.plant.eds import torque_envelope_nm
 from edtest.vehicle import Demand
 
 Severity = Literal["error", "warning"]
@@ -77,10 +79,8 @@ def context(demand: Demand, setup: TestSetup) -> Context:
     t = demand.time_s
     hold = np.append(np.diff(t), 0.0)
     w = demand.motor_speed_radps
-    with np.errstate(divide="ignore"):
-        t_max = np.minimum(eds.max_torque_nm, np.where(w > 0, eds.max_power_w / w, np.inf))
-        t_min = -np.minimum(eds.max_regen_torque_nm,
-                            np.where(w > 0, eds.max_regen_power_w / w, np.inf))
+    t_max, t_min = torque_envelope_nm(np.maximum(w, 0.0), eds.max_torque_nm, eds.max_power_w,
+                                      math.inf, eds.max_regen_torque_nm, eds.max_regen_power_w)
     t_max = np.where(demand.motor_speed_rpm >= eds.max_speed_rpm, 0.0, t_max)
     delivered = np.clip(demand.motor_torque_nm, t_min, t_max)
     return Context(demand, setup, hold, w, delivered, t_max, t_min)

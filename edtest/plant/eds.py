@@ -69,6 +69,34 @@ def torque_envelope(speed_radps: float, max_torque_nm: float, max_power_w: float
     return t_max, t_min
 
 
+def torque_envelope_nm(speed_radps: np.ndarray | float, max_torque_nm: float,
+                       max_power_w: float, max_speed_radps: float, max_regen_torque_nm: float,
+                       max_regen_power_w: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`torque_envelope` element-wise over an array of speeds, N*m (the same values).
+
+    Parameters
+    ----------
+    speed_radps
+        Motor speeds, rad/s (their magnitude is used).
+    max_torque_nm, max_power_w, max_speed_radps, max_regen_torque_nm, max_regen_power_w
+        The envelope, as for :func:`torque_envelope` (N*m, W, rad/s); ``max_speed_radps = inf``
+        keeps the motoring limit above zero at every speed.
+
+    Returns
+    -------
+    (t_max_nm, t_min_nm)
+        Float64 arrays of the speeds' shape: ``t_max_nm >= 0`` (0 at and above the maximum
+        speed), ``t_min_nm <= 0``; each element equals the scalar function's at that speed.
+    """
+    w = np.abs(np.asarray(speed_radps, dtype=np.float64))
+    with np.errstate(divide="ignore", invalid="ignore"):  # w = 0 takes the torque branch
+        t_max = np.where(w * max_torque_nm > max_power_w, max_power_w / w, max_torque_nm)
+        t_min = np.where(w * max_regen_torque_nm > max_regen_power_w, -max_regen_power_w / w,
+                         -max_regen_torque_nm)
+    t_max = np.where(w >= max_speed_radps, 0.0, t_max)
+    return t_max.astype(np.float64, copy=False), t_min.astype(np.float64, copy=False)
+
+
 @register_jitable
 def clip_torque(cmd_nm: float, t_max_nm: float, t_min_nm: float) -> tuple[float, bool]:
     """Clip a torque command to the envelope; the flag says it was clipped."""

@@ -19,7 +19,7 @@ import edtest
 from edtest.constants import PCT_PER_UNIT, RPM_PER_RADPS, rpm_to_radps
 from edtest.errors import EdtestError
 from edtest.params import EdsParams
-from edtest.plant.eds import map_arrays, resolve_map_path
+from edtest.plant.eds import map_arrays, resolve_map_path, torque_envelope_nm
 from edtest.record import RunRecord
 from edtest.signals import COL_DC_POWER_W, COL_MEAS_SPEED_RPM, COL_MEAS_TORQUE_NM
 
@@ -215,8 +215,10 @@ def envelope_outline(eds: EdsParams,
 
 
 def _torque_limits(eds: EdsParams, speed_rpm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(max_nm, min_nm) of the EDS at ``speed_rpm``: peak torque, then constant power."""
-    w = np.maximum(rpm_to_radps(speed_rpm), 1e-9)
-    t_max = np.minimum(eds.max_torque_nm, eds.max_power_w / w)
-    t_min = -np.minimum(eds.max_regen_torque_nm, eds.max_regen_power_w / w)
-    return t_max, t_min
+    """(max_nm, min_nm) of the EDS at ``speed_rpm``: peak torque, then constant power.
+
+    The drawn outline keeps its motoring limit up to and at the maximum speed (the figure's
+    right edge), so the envelope is taken without the drop to 0 there (``max_speed = inf``).
+    """
+    return torque_envelope_nm(rpm_to_radps(speed_rpm), eds.max_torque_nm, eds.max_power_w,
+                              math.inf, eds.max_regen_torque_nm, eds.max_regen_power_w)

@@ -38,6 +38,7 @@ regen torque or power) are flagged in ``Demand.over_envelope``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,6 +46,7 @@ import numpy as np
 from edtest.constants import KMH_PER_MPS, RPM_PER_RADPS
 from edtest.cycles import Cycle
 from edtest.params import ConversionParams, EdsParams, VehicleParams
+from edtest.plant.eds import torque_envelope_nm
 from edtest.vehicle.kinematics import forward_accel_mps2, motor_speed_rpm, travelled_distance_m
 from edtest.vehicle.road_load import _read_only, road_load
 from edtest.vehicle.validate import validate_conversion, validate_eds, validate_vehicle
@@ -106,11 +108,12 @@ def regen_torque_limit_nm(speed_kmh: np.ndarray, omega_radps: np.ndarray, eds: E
     """Largest regen torque magnitude the EDS may apply at each sample, N*m (>= 0).
 
     ``min(T_regen_max, P_regen_max / omega) * min(1, V / V_fade)``; at omega = 0 only the torque
-    limit applies before the fade (which is 0 there).
+    limit applies before the fade (which is 0 there); a negative omega counts as 0.
     """
-    with np.errstate(divide="ignore"):
-        power_limit_nm = np.where(omega_radps > 0.0, eds.max_regen_power_w / omega_radps, np.inf)
-    limit_nm = np.minimum(eds.max_regen_torque_nm, power_limit_nm)
+    _, t_min = torque_envelope_nm(np.maximum(omega_radps, 0.0), eds.max_torque_nm,
+                                  eds.max_power_w, math.inf, eds.max_regen_torque_nm,
+                                  eds.max_regen_power_w)
+    limit_nm = -t_min
     if fade_speed_kmh > 0.0:
         fade = np.clip(speed_kmh / fade_speed_kmh, 0.0, 1.0)
     else:
@@ -119,17 +122,21 @@ def regen_torque_limit_nm(speed_kmh: np.ndarray, omega_radps: np.ndarray, eds: E
 
 
 def envelope_flags(torque_nm: np.ndarray, speed_rpm: np.ndarray, eds: EdsParams) -> np.ndarray:
-    """True where (N, T) lies outside the EDS drive or regen envelope."""
-    omega = speed_rpm / RPM_PER_RADPS
+    """True where (N, T) lies outside the EDS drive or regen envelope.
+
+    The envelope (:func:`edtest.plant.eds.torque_envelope_nm`) with every limit widened by the
+    relative slack ``_ENVELOPE_SLACK`` (a point computed exactly on a limit is inside); a speed
+    above the widened maximum speed is outside at any torque, a negative speed counts as 0.
+    """
     slack = 1.0 + _ENVELOPE_SLACK
-    power_w = np.abs(torque_nm) * omega
-    drive = torque_nm > 0.0
-    regen = torque_nm < 0.0
+    t_max, t_min = torque_envelope_nm(np.maximum(speed_rpm / RPM_PER_RADPS, 0.0),
+                                      eds.max_torque_nm * slack, eds.max_power_w * slack,
+                                      math.inf, eds.max_regen_torque_nm * slack,
+                                      eds.max_regen_power_w * slack)
     over = speed_rpm > eds.max_speed_rpm * slack
-    over |= drive & ((torque_nm > eds.max_torque_nm * slack) | (power_w > eds.max_power_w * slack))
-    over |= regen & ((-torque_nm > eds.max_regen_torque_nm * slack)
-                     | (power_w > eds.max_regen_power_w * slack))
-    return over
+    over |= (torque_nm > 0.0) & (torque_nm > t_max)
+    over |= (torque_nm < 0.0) & (torque_nm < t_min)
+    return np.asarray(over, dtype=bool)
 
 
 def compute_demand(cycle: Cycle, vehicle: VehicleParams, conversion: ConversionParams,

@@ -83,3 +83,17 @@ def test_a_quadrant_that_was_not_swept_is_left_out_of_the_total() -> None:
     z = zone_share(sl, EDS, 0.80)
     assert math.isnan(z.share_pct["generating"])
     assert z.share_pct["total"] == z.share_pct["motoring"] == 100.0
+
+
+def test_envelope_limit_per_quadrant_pins_its_values() -> None:
+    from edtest.characterise.zone import envelope_limit_nm
+
+    n = np.array([0.0, 500.0, N_BASE, 2000.0, 3499.0, 3500.0, 4000.0])
+    w = n * math.pi / 30.0
+    motoring = envelope_limit_nm(n, EDS, "motoring")
+    generating = envelope_limit_nm(n, EDS, "generating")
+    assert motoring[:2].tolist() == [2500.0, 2500.0] and generating[:2].tolist() == [2000.0, 2000.0]
+    np.testing.assert_allclose(motoring[2:5], 250_000.0 / w[2:5], rtol=1e-12)
+    np.testing.assert_allclose(generating[2:], 200_000.0 / w[2:], rtol=1e-12)  # no speed cut
+    assert motoring[5:].tolist() == [0.0, 0.0]  # at and above the maximum speed
+    assert (generating > 0.0).all() and (motoring >= 0.0).all()

@@ -18,6 +18,7 @@ from edtest.plant.eds import (
     peak_in_envelope,
     resolve_map_path,
     torque_envelope,
+    torque_envelope_nm,
     torque_time_constant_s,
 )
 
@@ -34,6 +35,27 @@ def test_envelope_constant_torque_then_constant_power():
     assert t_max == pytest.approx(250_000.0 / (2000.0 / RPM))  # 1193.7 N*m
     assert t_min == pytest.approx(-200_000.0 / (2000.0 / RPM))  # -954.9 N*m
     assert env(3600.0)[0] == 0.0  # beyond max speed
+
+
+@pytest.mark.parametrize("limits", [(2500.0, 250_000.0, 3500.0, 2000.0, 200_000.0),
+                                    (300.0, 90_000.0, 12_000.0, 280.0, 60_000.0),
+                                    (2500.0, 250_000.0, 500.0, 2000.0, 200_000.0)])
+def test_vectorised_envelope_is_the_scalar_one_element_wise(limits):
+    t_peak, p_peak, n_max, t_regen, p_regen = limits
+    w_max = n_max / RPM
+    corners = [p_peak / t_peak, p_regen / t_regen, w_max]
+    near = [np.nextafter(c, d) for c in corners for d in (0.0, np.inf)]
+    w = np.concatenate([[0.0, -0.0, 1e-300, np.inf], corners, near, np.linspace(0.0, 1.5 * w_max, 4001),
+                        np.geomspace(1e-6, 2.0 * w_max, 2001)])
+    w = np.concatenate([w, -w])  # a negative speed: its magnitude
+    args = (t_peak, p_peak, w_max, t_regen, p_regen)
+    t_max, t_min = torque_envelope_nm(w, *args)
+    expected = np.array([torque_envelope(float(x), *args) for x in w])
+    assert t_max.dtype == t_min.dtype == np.float64 and t_max.shape == w.shape
+    np.testing.assert_array_equal(t_max, expected[:, 0])
+    np.testing.assert_array_equal(t_min, expected[:, 1])
+    assert np.array_equal(np.signbit(t_min), np.signbit(expected[:, 1]))
+    assert torque_envelope_nm(0.0, *args) == (t_peak, -t_regen)  # 0-d arrays from a float
 
 
 def test_clip_reports():

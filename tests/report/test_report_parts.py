@@ -157,6 +157,16 @@ def test_envelope_outline_has_the_corners_and_follows_the_hyperbolas() -> None:
         np.testing.assert_allclose(np.interp(dense_n, n, drawn), exact, rtol=1e-3)
 
 
+def test_drawn_envelope_keeps_its_motoring_limit_at_the_maximum_speed() -> None:
+    eds = EdsParams()
+    n, t_max, t_min = torque_envelope(eds, 3)  # 0, 1750, 3500 rpm
+    w = n / RPM_PER_RADPS
+    assert n.tolist() == [0.0, 1750.0, 3500.0]
+    assert t_max[0] == 2500.0 and t_min[0] == -2000.0
+    np.testing.assert_array_equal(t_max[1:], 250_000.0 / w[1:])  # the figure's edge: not 0
+    np.testing.assert_array_equal(t_min[1:], -200_000.0 / w[1:])
+
+
 def test_band_buckets_never_narrow_the_band() -> None:
     t = np.arange(10_000) * 0.01
     lower = np.sin(t)

@@ -143,3 +143,20 @@ def test_physical_rule_energy_balance_on_ccbc() -> None:
                                atol=1e-6)
     assert np.all(d.motor_torque_nm[braking] <= 0.0)
     assert np.all(d.motor_torque_nm[~braking] >= 0.0)
+
+
+def test_regen_limit_and_envelope_flags_pin_their_values() -> None:
+    from edtest.vehicle import envelope_flags, regen_torque_limit_nm
+
+    omega = np.array([-5.0, 0.0, 50.0, 100.0, 200.0])
+    v = np.full(omega.shape, 36.0)
+    limit = regen_torque_limit_nm(v, omega, EDS, 2.0)
+    assert limit[:3].tolist() == [2000.0, 2000.0, 2000.0]  # a negative omega counts as 0
+    assert limit[3:].tolist() == [200_000.0 / 100.0, 200_000.0 / 200.0]
+    assert regen_torque_limit_nm(np.array([1.0]), np.array([10.0]), EDS, 2.0)[0] == 1000.0  # fade
+    rpm = np.array([1000.0, 1000.0, 1000.0, 1000.0, 3500.0, 3500.0 * (1 + 2e-9), 1000.0, 1000.0])
+    w = rpm * np.pi / 30.0
+    torque = np.array([250_000.0 / w[0], 250_000.0 / w[1] * (1 + 2e-9), -200_000.0 / w[2],
+                       -200_000.0 / w[3] * (1 + 2e-9), 0.0, 0.0, 2500.0 * (1 + 2e-9), 0.0])
+    np.testing.assert_array_equal(envelope_flags(torque, rpm, EDS),
+                                  [False, True, False, True, False, True, True, False])
