@@ -32,6 +32,7 @@ from collections.abc import Sequence
 import numpy as np
 from numba.extending import register_jitable
 
+from edtest.plant.numerics import bracket
 from edtest.vectors import STATUS_CURRENT_LIMITED, STATUS_POWER_LIMITED
 
 
@@ -51,14 +52,8 @@ def interp_table(x: float, xs: np.ndarray, ys: np.ndarray) -> float:
         return ys[0]
     if x >= xs[n - 1]:
         return ys[n - 1]
-    lo = 0
-    hi = n - 1
-    while hi - lo > 1:  # binary search: xs[lo] <= x < xs[hi]
-        mid = (lo + hi) // 2
-        if xs[mid] <= x:
-            lo = mid
-        else:
-            hi = mid
+    lo = bracket(xs, x)  # xs[lo] <= x < xs[hi]
+    hi = lo + 1
     frac = (x - xs[lo]) / (xs[hi] - xs[lo])
     return ys[lo] + frac * (ys[hi] - ys[lo])
 

@@ -32,6 +32,8 @@ import math
 
 from numba.extending import register_jitable
 
+from edtest.plant.numerics import first_order_step
+
 
 @register_jitable
 def speed_time_constant_s(bandwidth_hz: float) -> float:
@@ -76,7 +78,7 @@ def dyno_step(speed_radps: float, speed_cmd_radps: float, eds_torque_nm: float, 
         the dyno shaft, and whether the dyno's torque limit clipped it.
     """
     tau = speed_time_constant_s(bandwidth_hz)
-    speed_next = speed_cmd_radps + (speed_radps - speed_cmd_radps) * math.exp(-dt_s / tau)
+    speed_next = first_order_step(speed_radps, speed_cmd_radps, tau, dt_s)
     accel = (speed_next - speed_radps) / dt_s
     # T_dm = J_dyno accel - T_shaft, T_shaft = T_eds - J_rotor accel
     t_dm = (j_dyno_kgm2 + j_rotor_kgm2) * accel - eds_torque_nm

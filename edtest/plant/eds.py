@@ -32,6 +32,7 @@ from edtest.constants import RPM_PER_RADPS
 from edtest.errors import InputError
 from edtest.fsutil import regular_file_problem
 from edtest.params import EdsParams, EfficiencyMap
+from edtest.plant.numerics import bracket
 
 LN_10 = math.log(10.0)
 
@@ -108,14 +109,6 @@ def clip_torque(cmd_nm: float, t_max_nm: float, t_min_nm: float) -> tuple[float,
 
 
 @register_jitable
-def first_order_step(value: float, target: float, tau_s: float, dt_s: float) -> float:
-    """Exact step of dx/dt = (target - x) / tau over dt with the target held (tau = 0: jump)."""
-    if tau_s <= 0.0:
-        return target
-    return target + (value - target) * math.exp(-dt_s / tau_s)
-
-
-@register_jitable
 def grid_cell(grid: np.ndarray, x: float) -> tuple[int, float]:
     """Cell index i and fraction f in [0, 1] with x = grid[i] + f (grid[i+1] - grid[i]), clamped."""
     n = grid.shape[0]
@@ -123,15 +116,8 @@ def grid_cell(grid: np.ndarray, x: float) -> tuple[int, float]:
         return 0, 0.0
     if x >= grid[n - 1]:
         return n - 2, 1.0
-    lo = 0
-    hi = n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if grid[mid] <= x:
-            lo = mid
-        else:
-            hi = mid
-    return lo, (x - grid[lo]) / (grid[hi] - grid[lo])
+    lo = bracket(grid, x)
+    return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
 
 
 @register_jitable

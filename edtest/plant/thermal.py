@@ -18,9 +18,9 @@ so the steady state is T_coolant + Q R_th.
 
 from __future__ import annotations
 
-import math
-
 from numba.extending import register_jitable
+
+from edtest.plant.numerics import first_order_step
 
 
 @register_jitable
@@ -52,4 +52,4 @@ def node_step(temp_c: float, heat_w: float, r_th_k_per_w: float, c_th_j_per_k: f
               coolant_c: float, dt_s: float) -> float:
     """One exact step of a first-order thermal node cooled to the coolant, degC."""
     t_ss = coolant_c + heat_w * r_th_k_per_w
-    return t_ss + (temp_c - t_ss) * math.exp(-dt_s / (r_th_k_per_w * c_th_j_per_k))
+    return first_order_step(temp_c, t_ss, r_th_k_per_w * c_th_j_per_k, dt_s)

@@ -28,6 +28,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from edtest.plant.battery import interp_table
+from edtest.plant.numerics import bracket, first_order_step
 
 #: Most RC pairs a model may have.
 MAX_PAIRS = 3
@@ -53,9 +54,7 @@ def interp_2d(x: float, y: float, xs: np.ndarray, ys: np.ndarray, table: np.ndar
         return interp_table(x, xs, table[:, 0])
     if y >= ys[ny - 1]:
         return interp_table(x, xs, table[:, ny - 1])
-    j = 0
-    while j < ny - 2 and ys[j + 1] <= y:
-        j += 1
+    j = bracket(ys, y)
     w = (y - ys[j]) / (ys[j + 1] - ys[j])
     lo = interp_table(x, xs, table[:, j])
     hi = interp_table(x, xs, table[:, j + 1])
@@ -77,4 +76,4 @@ def pack_temp_step(temp_c: float, heat_w: float, ambient_c: float, r_k_per_w: fl
     """Lumped pack temperature after ``dt_s`` (exact for a held heat flow), degC."""
     tau = r_k_per_w * c_j_per_k
     target = ambient_c + heat_w * r_k_per_w
-    return target + (temp_c - target) * math.exp(-dt_s / tau)
+    return first_order_step(temp_c, target, tau, dt_s)

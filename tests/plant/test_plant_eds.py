@@ -11,7 +11,6 @@ from edtest.params import EdsParams
 from edtest.plant.eds import (
     clip_torque,
     dc_power_w,
-    first_order_step,
     load_efficiency_map,
     map_arrays,
     map_efficiency,
@@ -21,6 +20,7 @@ from edtest.plant.eds import (
     torque_envelope_nm,
     torque_time_constant_s,
 )
+from edtest.plant.numerics import first_order_step
 
 RPM = 60.0 / (2.0 * math.pi)
 
