@@ -8,7 +8,8 @@ Both paths draw the same jitter for the same tick, so they give identical record
 
 The kernel is compiled on first use and cached on disk (``cache=True``). numba checks only the
 kernel's own file for changes, not the plant and control modules it inlines, so a hash of those
-sources is kept beside the cache and a changed source flushes it (``_guard_cache``).
+sources (:func:`kernel_sources`: this module and the ``edtest`` modules it imports, transitively)
+is kept beside the cache and a changed source flushes it (``_guard_cache``).
 
 Speed: the kernel and the compiled plant tick are compiled without numba's reference counting
 (``JIT_OPTIONS``: ``_nrt=False``). The loop allocates nothing (every array comes from the caller,
@@ -21,8 +22,9 @@ bookkeeping is left out); code that allocates inside the kernel fails to compile
 
 from __future__ import annotations
 
+import ast
 import hashlib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -37,9 +39,8 @@ from edtest.plant.plant import X, make_plant, plant_step
 from edtest.vectors import CMD_ENABLE, CMD_SPEED_RPM, CMD_TORQUE_NM, MEAS_SPEED_RPM, N_MEAS
 
 _PACKAGE = Path(__file__).resolve().parent.parent
-#: Sources inlined into the kernel: a change in any of them invalidates the numba cache.
-_KERNEL_SOURCES = ("vectors.py", "bench/sim.py", "signals.py", "constants.py", "record.py",
-                   "plant", "control")
+#: The kernel's own module (relative to the package): the sources walk starts here.
+_KERNEL_MODULE = "bench/sim.py"
 
 
 def _sim_loop(demand: np.ndarray, n_steps: int, cm, cs: np.ndarray, meas: np.ndarray,
@@ -69,14 +70,62 @@ def build_kernel(jit: Callable[[Callable], Callable]) -> Callable:
     return jit(_sim_loop)
 
 
-def _sources_hash() -> str:
+def _module_imports(body: list[ast.stmt]) -> Iterator[str]:
+    """Dotted names an ``edtest`` module imports when it is loaded (not inside functions, not
+    under ``if TYPE_CHECKING``): the modules whose code the kernel can inline."""
+    for node in body:
+        if isinstance(node, ast.Import):
+            yield from (a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            yield node.module
+            yield from (f"{node.module}.{a.name}" for a in node.names)
+        elif isinstance(node, ast.If) and "TYPE_CHECKING" not in ast.unparse(node.test):
+            yield from _module_imports(node.body + node.orelse)
+        elif isinstance(node, ast.Try):
+            yield from _module_imports(node.body + node.orelse + node.finalbody
+                                       + [s for h in node.handlers for s in h.body])
+
+
+def kernel_sources(root: Path = _PACKAGE) -> tuple[str, ...]:
+    """The package's source files the compiled kernel is built from, relative to ``root``, sorted.
+
+    ``bench/sim.py`` and every ``edtest`` module it imports at load time, transitively (read with
+    :mod:`ast`, nothing is imported): the plant and control step functions the kernel inlines and
+    the constants they read. numba checks only the kernel's own file, so these are what
+    :func:`_sources_hash` covers.
+
+    Parameters
+    ----------
+    root
+        The ``edtest`` package folder (the installed one by default).
+    """
+    found: set[str] = set()
+    todo = [_KERNEL_MODULE]
+    while todo:
+        rel = todo.pop()
+        if rel in found:
+            continue
+        found.add(rel)
+        tree = ast.parse((root / rel).read_text(encoding="utf-8"), filename=rel)
+        for name in _module_imports(tree.body):
+            parts = name.split(".")
+            if parts[0] != "edtest":
+                continue
+            stem = "/".join(parts[1:])
+            for candidate in (f"{stem}.py", f"{stem}/__init__.py" if stem else "__init__.py"):
+                if (root / candidate).is_file():
+                    todo.append(candidate)
+                    break
+    return tuple(sorted(found))
+
+
+def _sources_hash(root: Path = _PACKAGE) -> str:
+    """SHA-256 over :func:`kernel_sources` (each file's relative path and bytes, in order), hex."""
     digest = hashlib.sha256()
-    for name in _KERNEL_SOURCES:
-        path = _PACKAGE / name
-        files = sorted(path.glob("*.py")) if path.is_dir() else [path]
-        for f in files:
-            digest.update(f.name.encode())
-            digest.update(f.read_bytes())
+    for rel in kernel_sources(root):
+        digest.update(rel.encode())
+        digest.update(b"\0")
+        digest.update((root / rel).read_bytes())
     return digest.hexdigest()
 
 
