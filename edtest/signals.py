@@ -55,7 +55,9 @@ CHANNELS: tuple[Channel, ...] = (
     Channel("dc_current_a", "A", "measured DC current (positive = discharge)", DBC_Q),
     Channel("dc_power_w", "W", "DC power U*I (positive = discharge)", WATT_Q),
     Channel("soc", "1", "battery model state of charge (0..1), on the plan's battery.soc_basis"),
-    Channel("ocv_v", "V", "battery model open-circuit voltage sent to the battery simulator", DBC_Q),
+    Channel("ocv_v", "V", "battery model open-circuit voltage OCV; the battery simulator's voltage "
+            "set-point for R_int, for Thevenin the set-point is OCV less the RC overpotentials",
+            DBC_Q),
     Channel("winding_temp_c", "degC", "measured motor winding temperature", DBC_Q),
     Channel("inverter_temp_c", "degC", "measured motor-controller (inverter) temperature", DBC_Q),
     Channel("status_bits", "1", "bench status bits (see edtest.vectors.STATUS_*)"),
