@@ -8,6 +8,7 @@ dependency of the code), then prints
 - every import that runs back up (a module importing a package of a *higher* layer),
 - every circle that crosses a package: the strongly connected components of the module graph that
   hold modules of more than one package, and the elementary cycles of the package graph,
+- every module circle inside one package (a component of several modules of one package),
 - the line counts of the largest modules.
 
 The last line is one JSON object. Usage::
@@ -92,8 +93,13 @@ def imports_of(path: Path, mod: str, is_pkg: bool, known: set[str]) -> Iterator[
                 prefix = ".".join(anchor + ([node.module] if node.module else []))
             else:
                 prefix = node.module or ""
-            targets = [prefix]
-            targets += [f"{prefix}.{a.name}" for a in node.names]
+            # ``from pkg import sub`` of a submodule depends on that module, not on what
+            # pkg/__init__.py defines (as ``from pkg.sub import x`` does); any other name is
+            # taken from the module ``prefix`` itself
+            subs = [f"{prefix}.{a.name}" for a in node.names]
+            targets = [s for s in subs if s in known]
+            if len(targets) < len(subs):
+                targets.append(prefix)
         for t in targets:
             # resolve to the longest known module name
             parts = t.split(".")
@@ -187,7 +193,9 @@ def main(argv: list[str] | None = None) -> int:
                 up.append((mod, t))
     up.sort()
 
-    cross = [c for c in sccs(graph) if len({package_of(m) for m in c}) > 1]
+    components = sccs(graph)
+    cross = [c for c in components if len({package_of(m) for m in c}) > 1]
+    inside = [c for c in components if len(c) > 1 and len({package_of(m) for m in c}) == 1]
     pgraph: dict[str, set[str]] = {}
     for mod, targets in graph.items():
         pa = package_of(mod)
@@ -204,6 +212,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"module circles that cross a package (strongly connected components): {len(cross)}")
     for c in cross:
         print(f"  [{len(c)} modules] " + ", ".join(c))
+    print(f"module circles inside one package (strongly connected components): {len(inside)}")
+    for c in inside:
+        print(f"  [{len(c)} modules] " + ", ".join(c))
     print(f"package circles (elementary cycles of the package graph): {len(pcycles)}")
     for c in pcycles:
         print("  " + " -> ".join(c + [c[0]]))
@@ -219,6 +230,8 @@ def main(argv: list[str] | None = None) -> int:
         "package_pairs_back_up": len({(package_of(a), package_of(b)) for a, b in up}),
         "module_circles_across_packages": len(cross),
         "modules_in_those_circles": sum(len(c) for c in cross),
+        "module_circles_in_packages": len(inside),
+        "modules_in_package_circles": sum(len(c) for c in inside),
         "package_circles": len(pcycles),
         "largest_modules": {m: n for n, m in sizes[: args.largest]},
         "modules_over_400_lines": sum(1 for n, _ in sizes if n > 400),

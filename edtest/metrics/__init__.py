@@ -13,22 +13,9 @@ The helpers the checks call are re-exported here:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-
-@dataclass(frozen=True)
-class Metric:
-    """One measured figure with its unit, e.g. ``Metric(1.23, "kWh/100 km", "DC side ...")``."""
-
-    value: float
-    unit: str
-    description: str = ""
-
-
-# Re-exports, after Metric (core imports it from here).
-from edtest.metrics._arrays import Columns  # noqa: E402
-from edtest.metrics.core import compute_metrics  # noqa: E402
-from edtest.metrics.dynamics import (  # noqa: E402
+from edtest.metrics._arrays import Columns
+from edtest.metrics.core import compute_metrics
+from edtest.metrics.dynamics import (
     StepResponse,
     TorqueFluctuation,
     step_response,
@@ -36,16 +23,17 @@ from edtest.metrics.dynamics import (  # noqa: E402
     torque_fluctuation_of,
     torque_step_response,
 )
-from edtest.metrics.efficiency import (  # noqa: E402
+from edtest.metrics.efficiency import (
     RegionEfficiency,
     region_columns,
     region_efficiency,
     region_efficiency_of,
 )
-from edtest.metrics.j2951 import J2951Result, j2951, j2951_of  # noqa: E402
-from edtest.metrics.limits import Peaks, peaks  # noqa: E402
-from edtest.metrics.segments import WeightedConsumption, weighted_consumption_of  # noqa: E402
-from edtest.metrics.tracking import (  # noqa: E402
+from edtest.metrics.j2951 import J2951Result, j2951, j2951_of
+from edtest.metrics.limits import Peaks, peaks
+from edtest.metrics.metric import Metric
+from edtest.metrics.segments import WeightedConsumption, weighted_consumption_of
+from edtest.metrics.tracking import (
     BandResult,
     ExcursionVerdict,
     band_following,

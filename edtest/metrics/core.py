@@ -83,7 +83,6 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from edtest.metrics import Metric
 from edtest.metrics._arrays import Columns
 from edtest.metrics.dynamics import torque_fluctuation, torque_step_response
 from edtest.metrics.energy import (
@@ -97,6 +96,7 @@ from edtest.metrics.energy import (
 from edtest.metrics.fulfilment import fulfilment_of
 from edtest.metrics.j2951 import j2951
 from edtest.metrics.limits import peaks
+from edtest.metrics.metric import Metric
 from edtest.metrics.segments import weighted_consumption
 from edtest.metrics.tracking import BAND_KMH, WINDOW_S, band_following, tracking_error
 from edtest.record import RunRecord

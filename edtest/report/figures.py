@@ -12,33 +12,22 @@ the report prints under it.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from edtest.checks.result import CheckResult
 from edtest.constants import PCT_PER_UNIT
 from edtest.metrics.tracking import tolerance_band
-from edtest.record import RunRecord
 from edtest.report import plotstyle as ps
-from edtest.report.cyclestats import STEP_NM, Span, cycle_stats, limited_spans, spans_text
-from edtest.report.decimate import (
-    DEFAULT_BUCKETS,
-    band_buckets,
-    busiest_window,
-    coarsen_envelope,
-    envelope_indices,
-    minmax_envelope,
-)
+from edtest.report.cyclestats import STEP_NM, Span, limited_spans, spans_text
+from edtest.report.decimate import band_buckets
 from edtest.report.figures_cycles import overlay_figure, trends_figure
 from edtest.report.figures_more import more_figures
 from edtest.report.formatting import fmt_num
 from edtest.report.plotstyle import FigureSpec, legend_above, pad_ylim
+from edtest.report.runview import ZOOM_BUCKETS, ZOOM_S, RunView, Window
 from edtest.signals import (
     COL_CMD_TORQUE_NM,
-    COL_CYCLE_TIME_S,
     COL_DC_CURRENT_A,
     COL_DC_VOLTAGE_V,
     COL_DEMAND_SPEED_KMH,
@@ -48,114 +37,16 @@ from edtest.signals import (
     COL_MEAS_TORQUE_NM,
     COL_OCV_V,
     COL_SOC,
-    COL_TIME_S,
     COL_WINDING_TEMP_C,
 )
 
-#: Width of the zoomed window, s.
-ZOOM_S = 60.0
-#: Buckets across a zoomed window (60 s at 10 ms is 6000 samples; 800 px-wide buckets keep
-#: every feature at print resolution and a quarter of the SVG size).
-ZOOM_BUCKETS = 800
+#: The tolerance band drawn on the speed zoom: km/h and s around the demand trace.
 BAND_KMH, BAND_S = 2.0, 1.0
 
 
-@dataclass(frozen=True)
-class Window:
-    """A zoom window: run-time span [t0_s, t1_s] and the cycle it lies in."""
-
-    t0_s: float
-    t1_s: float
-    cycle_index: int
-
-
-class RunPlots:
-    """Builds the figures of one run record into ``folder / "figures"``.
-
-    The full-rate record is reduced once, here, and shared by every figure: the per-cycle
-    figures (:func:`~edtest.report.cyclestats.cycle_stats`) and the min/max envelope of the
-    whole-run channels.
-    """
-
-    #: Channels drawn over the whole run, statically or interactively: their envelope is
-    #: computed once, together, at the interactive view's resolution (:data:`FINE`), and
-    #: coarsened for the static figures.
-    WHOLE_RUN = (COL_SOC, COL_DC_VOLTAGE_V, COL_OCV_V, COL_DC_CURRENT_A, COL_WINDING_TEMP_C,
-                 COL_INVERTER_TEMP_C, COL_DEMAND_SPEED_KMH, COL_MEAS_SPEED_KMH,
-                 COL_DEMAND_TORQUE_NM, COL_MEAS_TORQUE_NM)
-    FINE = 6
-
-    def __init__(self, record: RunRecord, folder: Path,
-                 results: list[CheckResult] | None = None) -> None:
-        self.record = record
-        self.results = results or []
-        self.dir = folder / "figures"
-        self.t = record.data[:, COL_TIME_S]
-        self.ax = ps.time_axis(record.duration_s)
-        self.stats = cycle_stats(record)
-        self.zoom_requested = _zoom_request(record.meta)
-        self.windows = self._zoom_windows()
-        self.bucket_s = record.duration_s / DEFAULT_BUCKETS
-        cols = list(self.WHOLE_RUN)
-        fine = envelope_indices(record.data, DEFAULT_BUCKETS * self.FINE, cols)  # one pass
-        self.fine_idx = {c: fine[:, k] for k, c in enumerate(cols)}
-        idx = coarsen_envelope(record.data, fine, cols, self.FINE)
-        self._idx = {c: idx[:, k] for k, c in enumerate(cols)}
-
-    # -- helpers -------------------------------------------------------------------------------
-    def col(self, c: int, rows: slice = slice(None)) -> np.ndarray:
-        """Channel ``c`` (its ``rows`` only: a streamed run's record reads no more than that)."""
-        return self.record.data[rows, c]
-
-    def cenv(self, c: int, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-        """Min/max envelope of whole-run channel ``c`` (times ``scale`` > 0), time in the axis
-        unit."""
-        idx = self._idx[c]
-        return self.ax(self.t[idx]), self.record.data[idx, c] * scale
-
-    @staticmethod
-    def zenv(t: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Min/max envelope for a zoomed window (run time kept in s)."""
-        return minmax_envelope(t, values, ZOOM_BUCKETS)
-
-    def _zoom_windows(self) -> list[Window]:
-        """The plan's ``report.zoom_window_s`` (cycle time) in the first cycle and in the last
-        whole cycle; without it, the busiest 60 s of the first cycle."""
-        st = self.stats
-        if self.record.n_steps < 3 or len(st) == 0:
-            return []
-        t_cyc = self.col(COL_CYCLE_TIME_S)
-
-        def window(pos: int, c0: float, c1: float) -> Window | None:
-            i0, i1 = int(st.start[pos]), int(st.stop[pos])
-            tc = t_cyc[i0:i1]
-            if tc.size < 2 or c0 >= float(tc[-1]):
-                return None
-            base = float(self.t[i0] - tc[0])
-            return Window(base + max(c0, float(tc[0])), base + min(c1, float(tc[-1])),
-                          int(st.number[pos]) - 1)
-
-        if self.zoom_requested is not None:
-            c0, c1 = self.zoom_requested
-        else:
-            i0, i1 = int(st.start[0]), int(st.stop[0])
-            t0, t1 = busiest_window(self.t[i0:i1], self.col(COL_DEMAND_SPEED_KMH, slice(i0, i1)),
-                                    ZOOM_S, start_s=float(self.t[i0]),
-                                    end_s=float(self.t[i1 - 1]))
-            base = float(self.t[i0] - t_cyc[i0])
-            c0, c1 = t0 - base, t1 - base
-        wins = [w for w in [window(0, c0, c1)] if w is not None]
-        whole = np.flatnonzero(st.complete)
-        if wins and whole.size and int(whole[-1]) > 0:
-            last = window(int(whole[-1]), c0, c1)
-            if last is not None:
-                wins.append(last)
-        return wins
-
-    def window_slice(self, w: Window, margin_s: float = 0.0) -> slice:
-        i0 = int(np.searchsorted(self.t, w.t0_s - margin_s))
-        i1 = int(np.searchsorted(self.t, w.t1_s + margin_s, side="right"))
-        return slice(i0, i1)
+class RunPlots(RunView):
+    """Builds the figures of one run record into ``folder / "figures"`` (from its
+    :class:`~edtest.report.runview.RunView`)."""
 
     def _limit(self, ax: Any, y: float, text: str, color: str = ps.VERMILION) -> None:
         ax.axhline(y, color=color, lw=0.9, ls="--", label=text)
@@ -338,12 +229,3 @@ class RunPlots:
         with ps.style():
             specs = [m() for m in makers]
         return [s for s in specs if s is not None]
-
-
-def _zoom_request(meta: dict[str, Any]) -> tuple[float, float] | None:
-    """The plan's ``report.zoom_window_s`` from the run's identity, if it gave one."""
-    value = meta.get("zoom_window_s")
-    if not value or len(value) != 2:
-        return None
-    c0, c1 = float(value[0]), float(value[1])
-    return (c0, c1) if c1 > c0 else None

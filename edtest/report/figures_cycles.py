@@ -24,7 +24,7 @@ from edtest.signals import (
 )
 
 if TYPE_CHECKING:
-    from edtest.report.figures import RunPlots
+    from edtest.report.runview import RunView
 
 #: Buckets across a one-cycle overlay (a CCBC cycle at 10 ms is 131 000 samples).
 OVERLAY_BUCKETS = 1000
@@ -55,7 +55,7 @@ def _draw_limit(ax: Any, limit: tuple[str, float] | None, text: str, unit: str) 
     return label
 
 
-def trends_figure(plots: RunPlots, stats: CycleStats,
+def trends_figure(plots: RunView, stats: CycleStats,
                   results: list[CheckResult]) -> FigureSpec | None:
     """Six panels, one value per cycle: consumption, regen share, SOC at the end, speed RMS,
     band share, peak temperatures; the plan's limits dashed; a partial last cycle hollow."""
@@ -138,7 +138,7 @@ def overlay_cycles(stats: CycleStats) -> list[int]:
     return sorted(set(picks))
 
 
-def overlay_figure(plots: RunPlots, stats: CycleStats) -> FigureSpec | None:
+def overlay_figure(plots: RunView, stats: CycleStats) -> FigureSpec | None:
     """First, middle and last whole cycle on the cycle time axis: speed, speed error, torque
     error."""
     picks = overlay_cycles(stats)

@@ -22,7 +22,7 @@ from edtest.signals import (
 )
 
 if TYPE_CHECKING:
-    from edtest.report.figures import RunPlots
+    from edtest.report.runview import RunView
 
 #: Time-share classes of the operating-point markers: (lower bound %, legend text); each class
 #: spans one decade (the last one upwards).
@@ -48,7 +48,7 @@ def _envelope_patch(eds: Any) -> Any:
     return Polygon(outline, closed=True, facecolor="none", edgecolor="none")
 
 
-def effmap_figure(plots: RunPlots) -> FigureSpec:
+def effmap_figure(plots: RunView) -> FigureSpec:
     """Operating points (time per cell, every sample) over the EDS map inside its envelope."""
     rec = plots.record
     eds = rec.setup.eds
@@ -130,7 +130,7 @@ def _baseline_arrays(base: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | N
     return None
 
 
-def preview_figure(plots: RunPlots) -> FigureSpec | None:
+def preview_figure(plots: RunView) -> FigureSpec | None:
     """Preview against no preview over the speed zoom window, when the run carries a baseline.
 
     Three panels: the demand (context), the speed error without preview, the speed error with
@@ -180,7 +180,7 @@ def preview_figure(plots: RunPlots) -> FigureSpec | None:
         f"{fmt_num(rms[0], 3)} km/h, no preview {fmt_num(rms[1], 3)} km/h.")
 
 
-def torque_step_figure(plots: RunPlots) -> FigureSpec | None:
+def torque_step_figure(plots: RunView) -> FigureSpec | None:
     """The torque step run before the cycles, when the plan ran one."""
     step = plots.record.extras.get("torque_step")
     if not step or "time_s" not in step:
@@ -205,7 +205,7 @@ def torque_step_figure(plots: RunPlots) -> FigureSpec | None:
         "cycles, every sample; the response time t90 is in the dynamics table.")
 
 
-def more_figures(plots: RunPlots) -> list[Callable[[], FigureSpec | None]]:
+def more_figures(plots: RunView) -> list[Callable[[], FigureSpec | None]]:
     """The makers of this module, bound to ``plots``, in report order."""
     return [lambda: effmap_figure(plots), lambda: preview_figure(plots),
             lambda: identification_figure(plots.record, plots.dir),

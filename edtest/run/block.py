@@ -4,17 +4,44 @@
 its own (:meth:`edtest.bench.base.Bench.run_block`; SimBench: one compiled kernel) runs it;
 every other backend gets :func:`python_block`: the shared control step
 (:func:`edtest.control.system.control_step`), then :meth:`~edtest.bench.base.Bench.exchange`,
-step after step (what CanBench uses, paced in real time).
+step after step (what CanBench uses, paced in real time). :func:`demand_block` turns a cycle's
+demand into the rows those blocks read (the runner's and the identification's).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from edtest.bench.base import Bench
+from edtest.control.preview import (
+    D_BRAKE_POWER_W,
+    D_CYCLE_TIME_S,
+    D_SPEED_KMH,
+    D_SPEED_RPM,
+    D_TORQUE_NM,
+    N_DEMAND,
+)
 from edtest.control.system import ControlSystem, control_step
 from edtest.record import StopCode
 from edtest.signals import N_CHANNELS
+
+
+def demand_block(demand: Any) -> np.ndarray:
+    """One cycle's demand as control-step rows (``D_*`` columns), the final sample left out.
+
+    The cycle repeats with period = its duration: its last sample is the next repetition's
+    first (both at t = duration), so the block holds samples 0 .. n-2.
+    """
+    n = len(demand.time_s) - 1 if len(demand.time_s) > 1 else 1
+    block = np.zeros((n, N_DEMAND), dtype=np.float64)
+    block[:, D_CYCLE_TIME_S] = demand.time_s[:n]
+    block[:, D_SPEED_KMH] = demand.speed_kmh[:n]
+    block[:, D_SPEED_RPM] = demand.motor_speed_rpm[:n]
+    block[:, D_TORQUE_NM] = demand.motor_torque_nm[:n]
+    block[:, D_BRAKE_POWER_W] = demand.brake_power_w[:n]
+    return block
 
 
 def python_block(bench: Bench, demand: np.ndarray, n_steps: int, control: ControlSystem,

@@ -23,7 +23,7 @@ from edtest.control.system import make_control
 from edtest.cycles import load_cycle
 from edtest.params import Termination, TestSetup
 from edtest.record import STOP_TEXT, StopCode, StopReason
-from edtest.run.block import run_phase
+from edtest.run.block import demand_block, run_phase
 from edtest.signals import (
     COL_CMD_SPEED_RPM,
     COL_CMD_TORQUE_NM,
@@ -80,8 +80,6 @@ def excerpt(rows: np.ndarray, dt_s: float, length_s: float = EXCERPT_S) -> dict[
 
 def excitation_block(setup: TestSetup) -> tuple[np.ndarray, int]:
     """Demand rows of the excitation (cycle start + ramp to 0 + settle) and its fitted length."""
-    from edtest.run.runner import demand_block  # the runner imports this module
-
     dt = setup.control.dt_s
     cycle = load_cycle(setup.cycle, speed_unit=setup.cycle_speed_unit)
     demand = compute_demand(cycle.resample(dt), setup.vehicle, setup.conversion, setup.eds)

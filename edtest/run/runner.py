@@ -27,7 +27,6 @@ import edtest
 from edtest.bench.base import Bench
 from edtest.constants import J_PER_KWH, PCT_PER_UNIT, S_PER_H
 from edtest.control.preview import (
-    D_BRAKE_POWER_W,
     D_CYCLE_TIME_S,
     D_SPEED_KMH,
     D_SPEED_RPM,
@@ -38,7 +37,8 @@ from edtest.control.system import ControlSystem, make_control
 from edtest.cycles import load_cycle
 from edtest.params import Termination, TestSetup
 from edtest.record import RecordData, RunRecord, StopCode, StopReason
-from edtest.run.block import run_phase
+from edtest.run.block import demand_block, run_phase
+from edtest.run.identify import identify_latency, with_identified
 from edtest.run.loop import Progress, Recording, StreamedRecording, drive_cycles, initial_recording
 from edtest.run.recorder import ResumePoint, StreamSink
 from edtest.run.stream import RunStream, close_stream, unpack_recording
@@ -49,22 +49,6 @@ from edtest.vehicle import compute_demand, vehicle_speed_kmh
 #: Torque-step test: speed ramp rate, settling time before the step and after the return, s.
 STEP_RAMP_RPM_PER_S = 1000.0
 STEP_SETTLE_S = 1.0
-
-
-def demand_block(demand: Any) -> np.ndarray:
-    """One cycle's demand as control-step rows (``D_*`` columns), the final sample left out.
-
-    The cycle repeats with period = its duration: its last sample is the next repetition's
-    first (both at t = duration), so the block holds samples 0 .. n-2.
-    """
-    n = len(demand.time_s) - 1 if len(demand.time_s) > 1 else 1
-    block = np.zeros((n, N_DEMAND), dtype=np.float64)
-    block[:, D_CYCLE_TIME_S] = demand.time_s[:n]
-    block[:, D_SPEED_KMH] = demand.speed_kmh[:n]
-    block[:, D_SPEED_RPM] = demand.motor_speed_rpm[:n]
-    block[:, D_TORQUE_NM] = demand.motor_torque_nm[:n]
-    block[:, D_BRAKE_POWER_W] = demand.brake_power_w[:n]
-    return block
 
 
 def _lookahead_rows(setup: TestSetup) -> int:
@@ -137,8 +121,6 @@ def _identify(setup: TestSetup, bench: Bench
               ) -> tuple[TestSetup, dict[str, Any], StopReason | None, np.ndarray]:
     """Identify the latencies on the bench (``edtest.run.identify``); the setup that uses them,
     the identification's extras, its stop (None: it ran to its end) and its rows."""
-    from edtest.run.identify import identify_latency, with_identified
-
     ident, stop, rows = identify_latency(setup, bench)
     if ident is None:
         return setup, {}, stop, rows
