@@ -17,8 +17,9 @@ and the grid halves it again, since the noise bits below it are gone (about 5 M 
 20 channels for a depletion run). A run with ``--full-precision`` stores every channel in
 float64, bit for bit (:func:`stored_dtypes`).
 
-Both files are written in row chunks (:data:`CHUNK_ROWS`), each converted to its storage types
-on its own: the two writers run side by side, so a chunk is what each holds beyond the record.
+Both files are written in row chunks (:data:`CHUNK_ROWS`, :data:`MDF4_CHUNK_ROWS`), each
+converted to its storage types on its own: the two writers run side by side, so a chunk is what
+each holds beyond the record.
 """
 
 from __future__ import annotations
@@ -40,8 +41,16 @@ from edtest.table import ChannelFiles
 #: Channels stored as unsigned integers when their values allow it.
 INTEGER_CHANNELS: dict[str, type] = {"cycle_index": np.uint32, "status_bits": np.uint32}
 
-#: Rows per chunk when writing (256 Ki rows x 20 channels x 4 B = 21 MB per chunk and writer).
+#: Rows per chunk (and Parquet row group) when writing the Parquet file (256 Ki rows x 20
+#: channels x 4 B = 21 MB per chunk).
 CHUNK_ROWS = 1 << 18
+
+#: Rows per chunk handed to asammdf (64 Ki rows: 5.5 MB of 84-byte records). asammdf interleaves
+#: each chunk into records and lz4-packs it into its temporary file, then unpacks it again to
+#: cut the 4 MB data blocks of the file; chunks that stay in the CPU caches make both about
+#: twice as fast (write_mdf4 of the CCBC depletion run: about 6.5 -> 5 s CPU). The file's data
+#: blocks do not depend on it.
+MDF4_CHUNK_ROWS = 1 << 16
 
 
 def channel_dtypes(record: RunRecord, float_dtype: type) -> list[np.dtype]:
@@ -70,15 +79,17 @@ def stored_dtypes(record: RunRecord) -> list[np.dtype]:
             for i, dt in enumerate(channel_dtypes(record, np.float64))]
 
 
-def column_chunks(record: RunRecord, dtypes: list[np.dtype]) -> Iterator[list[np.ndarray]]:
-    """The record in row chunks, each as a list of contiguous per-channel arrays."""
+def column_chunks(record: RunRecord, dtypes: list[np.dtype],
+                  rows: int) -> Iterator[list[np.ndarray]]:
+    """The record in chunks of ``rows`` rows, each as a list of contiguous per-channel arrays
+    in their storage types ``dtypes``."""
     n, data = record.n_steps, record.data
-    for start in range(0, max(n, 1), CHUNK_ROWS):
+    for start in range(0, max(n, 1), rows):
         if isinstance(data, ChannelFiles):  # a streamed run: each channel read in its own type
-            yield [data.raw(i, start, start + CHUNK_ROWS).astype(dt, copy=False)
+            yield [data.raw(i, start, start + rows).astype(dt, copy=False)
                    for i, dt in enumerate(dtypes)]
             continue
-        block = data[start:start + CHUNK_ROWS].T  # (channels, rows) view
+        block = data[start:start + rows].T  # (channels, rows) view
         yield [stored(block[i], i, dt) for i, dt in enumerate(dtypes)]
 
 
@@ -121,7 +132,7 @@ def write_mdf4(record: RunRecord, path: Path, *, identity: dict[str, Any] | None
     mdf = MDF(version="4.10")
     try:
         _mdf_header(mdf, record, identity or {})
-        for k, cols in enumerate(column_chunks(record, dtypes)):
+        for k, cols in enumerate(column_chunks(record, dtypes, MDF4_CHUNK_ROWS)):
             time_s = cols[COL_TIME_S]
             if k == 0:
                 mdf.append(
@@ -177,6 +188,6 @@ def write_parquet(record: RunRecord, path: Path, *, identity: dict[str, Any] | N
     with atomic_path(path) as tmp, pq.ParquetWriter(
             tmp, schema, compression="zstd", compression_level=1, use_dictionary=False,
             use_byte_stream_split=floats) as writer:
-        for cols in column_chunks(record, dtypes):
+        for cols in column_chunks(record, dtypes, CHUNK_ROWS):
             writer.write_table(pa.Table.from_arrays([pa.array(c) for c in cols], schema=schema))
     return path

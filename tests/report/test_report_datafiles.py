@@ -113,6 +113,7 @@ def test_chunked_writing_joins_the_chunks(tmp_path: Path, monkeypatch) -> None:
     import edtest.report.datafiles as df
 
     monkeypatch.setattr(df, "CHUNK_ROWS", 1000)  # 13 131 rows -> 14 chunks
+    monkeypatch.setattr(df, "MDF4_CHUNK_ROWS", 1000)
     rec = synthetic_record(1, 0.1)
     assert rec.n_steps == 13131
     with MDF(df.write_mdf4(rec, tmp_path / "c.mf4")) as mdf:
