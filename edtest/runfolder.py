@@ -151,10 +151,12 @@ def _stop_notes(stop: StopReason, resumes: list[dict[str, Any]]) -> list[str]:
 def report_folder(folder: Path, *, pdf: bool = True) -> tuple[Path, RunRecord, list[Any]]:
     """``edtest report RUN_DIR``: metrics, checks, report and summary.json of a run folder."""
     from edtest.checks.registry import run_checks
+    from edtest.malloc import return_large_frees
     from edtest.metrics.core import compute_metrics
     from edtest.report import write_run_folder
     from edtest.session import _segment_weighting
 
+    return_large_frees()  # as a run's session: freed arrays leave the resident set
     folder = Path(folder)
     plan, record = record_from_folder(folder)
     head = _start_entry(folder, jr.read_journal(folder))

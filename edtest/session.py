@@ -147,8 +147,10 @@ def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_
                   pdf: bool, progress: ProgressFn | None,
                   recording: StreamOptions | None) -> PlanRun:
     from edtest import livefolder
+    from edtest.malloc import return_large_frees
     from edtest.run.stream import StreamOptions, close_stream
 
+    return_large_frees()  # the post-run passes' arrays leave the resident set when freed
     recording = recording or StreamOptions()
     run = PlanRun(plan, system, bench)
     if plan.kind == "characterisation":

@@ -38,6 +38,8 @@ from edtest.signals import N_CHANNELS
 #: Channels read as float64 kept for re-use (each 44 MB for the CCBC run): the metrics read a
 #: few channels several times in a row.
 CACHED_CHANNELS = 1
+#: Rows read in the stored type and converted to float64 at a time (4 MB of float32).
+CONVERT_ROWS = 1 << 20
 
 
 def _pread_into(fd: int, buf: np.ndarray, offset: int) -> None:
@@ -170,11 +172,23 @@ class ChannelFiles:
         if hit is not None:
             self._cache.move_to_end(col)
             return hit
-        out = self._read(col, 0, self.n_rows).astype(np.float64, copy=False)
+        while self._cache and len(self._cache) >= CACHED_CHANNELS:  # before the read: the
+            self._cache.popitem(last=False)  # channel it replaces is not held beside it
+        out = self._read_float64(col)
         out.flags.writeable = False
-        self._cache[col] = out
-        while len(self._cache) > CACHED_CHANNELS:
-            self._cache.popitem(last=False)
+        if CACHED_CHANNELS > 0:
+            self._cache[col] = out
+        return out
+
+    def _read_float64(self, col: int) -> np.ndarray:
+        """Channel ``col`` as a new float64 array, converted ``CONVERT_ROWS`` rows at a time
+        (no whole-channel copy in the stored type beside it)."""
+        if self.dtypes[col] == np.float64:
+            return self._read(col, 0, self.n_rows)
+        out = np.empty(self.n_rows, dtype=np.float64)
+        for a in range(0, self.n_rows, CONVERT_ROWS):
+            b = min(a + CONVERT_ROWS, self.n_rows)
+            out[a:b] = self._read(col, a, b)
         return out
 
     def rows(self, start: int, stop: int, channels: Iterable[int] | None = None) -> np.ndarray:
@@ -201,6 +215,9 @@ class ChannelFiles:
                     if step == 1:
                         return self._read(range(N_CHANNELS)[col], start, max(stop, start)
                                           ).astype(np.float64)
+                if isinstance(rows, np.ndarray) and rows.dtype.kind in "iu" \
+                        and self._cache.get(range(N_CHANNELS)[col]) is None:
+                    return self._take(range(N_CHANNELS)[col], rows)
                 return self.column(int(col))[rows]
             return self[rows][:, col] if not isinstance(rows, (int, np.integer)) else \
                 self[rows][col]
@@ -212,6 +229,22 @@ class ChannelFiles:
             i = range(self.n_rows)[key]
             return self.rows(i, i + 1)[0]
         return np.asarray(self)[key]
+
+    def _take(self, col: int, rows: np.ndarray) -> np.ndarray:
+        """``column(col)[rows]`` for integer ``rows``, read ``CONVERT_ROWS`` rows at a time
+        (only the blocks that hold a wanted row; the channel is not read whole)."""
+        flat = rows.ravel().astype(np.int64)
+        if flat.size and (flat.max() >= self.n_rows or flat.min() < -self.n_rows):
+            raise IndexError(f"row index out of range for {self.n_rows} rows")
+        flat = np.where(flat < 0, flat + self.n_rows, flat)
+        order = np.argsort(flat, kind="stable")
+        wanted = flat[order]
+        out = np.empty(flat.size, dtype=np.float64)
+        for a in np.unique(wanted // CONVERT_ROWS) * CONVERT_ROWS:
+            lo, hi = np.searchsorted(wanted, [a, a + CONVERT_ROWS])
+            block = self._read(col, int(a), min(int(a) + CONVERT_ROWS, self.n_rows))
+            out[order[lo:hi]] = block[wanted[lo:hi] - a]
+        return out.reshape(rows.shape)
 
     def head(self, n_rows: int) -> ChannelFiles:
         """The first ``n_rows`` rows (the same file, read no further)."""

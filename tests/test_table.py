@@ -84,3 +84,29 @@ def test_the_files_leave_nothing_in_the_folder(rows, tmp_path):
     assert list(tmp_path.iterdir()) == []  # anonymous: a crash leaves no scratch behind
     assert len({b.offset for b in f._blocks}) == 3  # one file, a block per append
     f.close()
+
+
+def test_a_channel_is_converted_a_block_at_a_time_to_the_same_values(rows, tmp_path, monkeypatch):
+    import edtest.table as table
+
+    want = stored(rows)
+    monkeypatch.setattr(table, "CONVERT_ROWS", 7)  # blocks that cross the appends at 300, 301
+    f = files_of(rows, tmp_path)
+    for c in range(N_CHANNELS):
+        got = f.column(c)
+        assert got.dtype == np.float64 and np.array_equal(got, want[:, c])
+
+
+def test_rows_by_index_are_read_a_block_at_a_time(rows, tmp_path, monkeypatch):
+    import edtest.table as table
+
+    want = stored(rows)
+    monkeypatch.setattr(table, "CONVERT_ROWS", 64)
+    f = files_of(rows, tmp_path)
+    idx = np.array([999, 0, 5, 300, 5, -1, 64, 63, 128])  # unsorted, repeated, negative
+    for c in (COL_TIME_S, 4):
+        assert np.array_equal(f[idx, c], want[idx, c])
+    assert np.array_equal(f[idx.reshape(3, 3), 4], want[idx.reshape(3, 3), 4])
+    assert f[np.zeros(0, dtype=np.int64), 4].shape == (0,)
+    with pytest.raises(IndexError):
+        f[np.array([1000]), 4]

@@ -14,6 +14,7 @@ The helpers the checks call are re-exported here:
 from __future__ import annotations
 
 from edtest.metrics._arrays import Columns
+from edtest.metrics.band import BandResult, band_following, speed_band
 from edtest.metrics.core import compute_metrics
 from edtest.metrics.dynamics import (
     StepResponse,
@@ -33,10 +34,4 @@ from edtest.metrics.j2951 import J2951Result, j2951, j2951_of
 from edtest.metrics.limits import Peaks, peaks
 from edtest.metrics.metric import Metric
 from edtest.metrics.segments import WeightedConsumption, weighted_consumption_of
-from edtest.metrics.tracking import (
-    BandResult,
-    ExcursionVerdict,
-    band_following,
-    excursions_within,
-    speed_band,
-)
+from edtest.metrics.tracking import ExcursionVerdict, excursions_within

@@ -9,6 +9,7 @@ once, so that every later pass over them is a fast, cache-friendly one.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 
 import numba
 import numpy as np
@@ -18,6 +19,9 @@ from edtest.table import ChannelFiles
 
 #: Records at least this long are gathered by the compiled kernel; shorter ones by numpy.
 _COMPILED_MIN_ROWS = 100_000
+#: Rows per block of the passes that read a record a block at a time (:func:`block_reader`):
+#: 2 MB a channel as float64, where a depletion run's whole channel is 44 MB.
+BLOCK_ROWS = 1 << 18
 
 
 @numba.njit(cache=True)
@@ -108,6 +112,30 @@ def column(record: RunRecord, col: int, columns: Columns | None = None) -> np.nd
     if columns is not None:
         return columns[col]
     return np.ascontiguousarray(record.data[:, col], dtype=np.float64)
+
+
+def block_reader(record: RunRecord, cols: Sequence[int],
+                 columns: Columns | None = None) -> Callable[[int, int], list[np.ndarray]]:
+    """``read(a, b)``: rows ``a..b`` of the channels ``cols``, float64, one array each.
+
+    A streamed run's channel files (:mod:`edtest.table`) are read for those rows only, so a pass
+    over the record a block at a time holds a block, not the run; an in-memory record gives
+    views (of ``columns``' contiguous copies when given).
+
+    Parameters
+    ----------
+    record
+        The run record.
+    cols
+        Column indices (:data:`edtest.signals.COL_*`).
+    columns
+        A :class:`Columns` of this record, if any.
+    """
+    data = record.data
+    if isinstance(data, ChannelFiles):
+        return lambda a, b: [data[a:b, c] for c in cols]
+    arrays = [column(record, c, columns) for c in cols]
+    return lambda a, b: [x[a:b] for x in arrays]
 
 
 def integrate(values: np.ndarray, dt_s: float) -> float:

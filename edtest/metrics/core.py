@@ -84,7 +84,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from edtest.metrics._arrays import Columns
-from edtest.metrics.dynamics import torque_fluctuation, torque_step_response
+from edtest.metrics.band import BAND_KMH, WINDOW_S, speed_band
+from edtest.metrics.dynamics import torque_fluctuation_of, torque_step_response
 from edtest.metrics.energy import (
     brake_energy_kwh,
     consumption_kwh_per_100km,
@@ -94,11 +95,11 @@ from edtest.metrics.energy import (
     soc_per_cycle,
 )
 from edtest.metrics.fulfilment import fulfilment_of
-from edtest.metrics.j2951 import j2951
+from edtest.metrics.j2951 import j2951_of
 from edtest.metrics.limits import peaks
 from edtest.metrics.metric import Metric
 from edtest.metrics.segments import weighted_consumption
-from edtest.metrics.tracking import BAND_KMH, WINDOW_S, band_following, tracking_error
+from edtest.metrics.tracking import tracking_error
 from edtest.record import RunRecord
 from edtest.signals import (
     COL_CMD_TORQUE_NM,
@@ -186,12 +187,11 @@ def _tracking(
     m: dict[str, Metric], record: RunRecord, cols: Columns, band_kmh: float, window_s: float
 ) -> None:
     why = _empty(record)
-    meas_kmh, trace_kmh = cols[COL_MEAS_SPEED_KMH], cols[COL_DEMAND_SPEED_KMH]
-    speed = tracking_error(meas_kmh, trace_kmh)
+    speed = tracking_error(cols[COL_MEAS_SPEED_KMH], cols[COL_DEMAND_SPEED_KMH])
     _put(m, "speed_rms_kmh", speed.rms, "km/h", "RMS vehicle speed error, measured - trace", why)
     _put(m, "speed_max_error_kmh", speed.max_abs, "km/h", "largest |measured - trace| speed", why)
     _put(m, "speed_mean_error_kmh", speed.mean, "km/h", "mean speed error, measured - trace", why)
-    band = band_following(cols[COL_TIME_S], meas_kmh, trace_kmh, record.dt_s, band_kmh, window_s)
+    band = speed_band(record, band_kmh, window_s, cols)  # a block of rows at a time
     tol = f"+/-{band_kmh:g} km/h, +/-{window_s:g} s"
     _put(m, "band_share_pct", band.share_pct, "%", f"time inside the tolerance band ({tol})", why)
     _put(m, "band_excursions", band.count, "1", f"excursions out of the band ({tol})")
@@ -270,8 +270,7 @@ def _limits(m: dict[str, Metric], record: RunRecord, cols: Columns) -> None:
 
 
 def _drive_quality(m: dict[str, Metric], record: RunRecord, cols: Columns) -> None:
-    jr = j2951(cols[COL_TIME_S], cols[COL_MEAS_SPEED_KMH], cols[COL_DEMAND_SPEED_KMH],
-               record.setup.vehicle)
+    jr = j2951_of(record, cols)  # a speed channel at a time
     for key, value, text in (
         ("j2951_er_pct", jr.er_pct, "energy rating ER"),
         ("j2951_dr_pct", jr.dr_pct, "distance rating DR"),
@@ -285,7 +284,7 @@ def _drive_quality(m: dict[str, Metric], record: RunRecord, cols: Columns) -> No
 
 
 def _dynamics(m: dict[str, Metric], record: RunRecord, cols: Columns) -> None:
-    fl = torque_fluctuation(cols[COL_CMD_TORQUE_NM], cols[COL_MEAS_TORQUE_NM], record.dt_s)
+    fl = torque_fluctuation_of(record, cols)  # a block of rows at a time
     _put(m, "torque_fluctuation_rms_nm", fl.rms_nm, "N*m",
          "RMS torque ripple around a 0.5 s moving mean where the command is steady", fl.reason)
     _put(m, "torque_fluctuation_pp_nm", fl.peak_to_peak_nm, "N*m",

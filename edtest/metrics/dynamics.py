@@ -28,6 +28,7 @@ tracking error, not fluctuation, and is removed by the moving mean.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,7 +36,7 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
 from edtest.constants import MS_PER_S, PCT_PER_UNIT
-from edtest.metrics._arrays import Columns, column, window_samples
+from edtest.metrics._arrays import BLOCK_ROWS, Columns, block_reader, window_samples
 from edtest.record import RunRecord
 from edtest.signals import COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM
 
@@ -209,29 +210,60 @@ def torque_fluctuation(
     -------
     TorqueFluctuation
     """
+    def read(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+        return cmd_torque_nm[a:b], meas_torque_nm[a:b]
+
+    return fluctuation_in_blocks(read, int(meas_torque_nm.size), dt_s, window_s, settle_s,
+                                 steady_tol_nm, min_abs_torque_nm)
+
+
+def fluctuation_in_blocks(read: Callable[[int, int], tuple[np.ndarray, np.ndarray]], n: int,
+                          dt_s: float, window_s: float = 0.5, settle_s: float = 0.3,
+                          steady_tol_nm: float = 1.0, min_abs_torque_nm: float = 1.0,
+                          block_rows: int | None = None) -> TorqueFluctuation:
+    """:func:`torque_fluctuation` of ``n`` rows read a block at a time by ``read(a, b)``
+    (-> command N*m, measured N*m of rows ``a..b``).
+
+    Each block is read with the wider window's half-width on either side, so the moving mean
+    and the command's span are those of the whole record (the mean's running sum starts at the
+    block: it may differ in the last bits); the ripple's sums and extremes are gathered over
+    the blocks. ``block_rows``: :data:`BLOCK_ROWS` by default.
+    """
     size = window_samples(window_s / 2.0, dt_s)
-    if meas_torque_nm.size < size:
+    if n < size:
         return TorqueFluctuation(math.nan, math.nan, 0.0, 0, "record shorter than the window")
-    mean = uniform_filter1d(meas_torque_nm, size=size, mode="nearest")
     wide = window_samples(window_s / 2.0 + settle_s, dt_s)
-    span = maximum_filter1d(cmd_torque_nm, size=wide, mode="nearest")
-    span -= minimum_filter1d(cmd_torque_nm, size=wide, mode="nearest")
-    steady = (span <= steady_tol_nm) & (np.abs(cmd_torque_nm) >= min_abs_torque_nm)
     half = size // 2  # the moving mean needs its whole window inside the record
-    steady[:half] = False
-    steady[steady.size - half :] = False
-    n = int(np.count_nonzero(steady))
-    if n == 0:
+    reach = max(half, wide // 2)
+    block_rows = block_rows or BLOCK_ROWS
+    count, sum_sq, top, bottom = 0, 0.0, -math.inf, math.inf
+    for a in range(0, n, block_rows):
+        b = min(a + block_rows, n)
+        ea, eb = max(a - reach, 0), min(b + reach, n)
+        cmd, meas = read(ea, eb)
+        inner = slice(a - ea, b - ea)
+        mean = uniform_filter1d(meas, size=size, mode="nearest")[inner]
+        span = maximum_filter1d(cmd, size=wide, mode="nearest")[inner]
+        span -= minimum_filter1d(cmd, size=wide, mode="nearest")[inner]
+        steady = (span <= steady_tol_nm) & (np.abs(cmd[inner]) >= min_abs_torque_nm)
+        steady[:max(half - a, 0)] = False  # the record's first and last half windows
+        steady[max(n - half - a, 0):] = False
+        if not steady.any():
+            continue
+        ripple = (meas[inner] - mean)[steady]
+        count += int(ripple.size)
+        sum_sq += float(np.dot(ripple, ripple))
+        top, bottom = max(top, float(ripple.max())), min(bottom, float(ripple.min()))
+    if count == 0:
         return TorqueFluctuation(
             math.nan, math.nan, 0.0, 0,
             f"no steady torque command of {window_s + 2 * settle_s:g} s or longer",
         )
-    ripple = (meas_torque_nm - mean)[steady]
     return TorqueFluctuation(
-        rms_nm=float(np.sqrt(np.mean(ripple * ripple))),
-        peak_to_peak_nm=float(ripple.max() - ripple.min()),
-        steady_time_s=n * dt_s,
-        n_samples=n,
+        rms_nm=math.sqrt(sum_sq / count),
+        peak_to_peak_nm=top - bottom,
+        steady_time_s=count * dt_s,
+        n_samples=count,
     )
 
 
@@ -243,9 +275,6 @@ def torque_fluctuation_of(
     Keyword arguments (``window_s``, ``settle_s``, ``steady_tol_nm``, ``min_abs_torque_nm``)
     go to :func:`torque_fluctuation`.
     """
-    return torque_fluctuation(
-        column(record, COL_CMD_TORQUE_NM, columns),
-        column(record, COL_MEAS_TORQUE_NM, columns),
-        record.dt_s,
-        **kwargs,
-    )
+    read = block_reader(record, (COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM), columns)
+    return fluctuation_in_blocks(lambda a, b: tuple(read(a, b)),  # type: ignore[arg-type,return-value]
+                                 record.n_steps, record.dt_s, **kwargs)

@@ -150,11 +150,12 @@ def soc_per_cycle(soc: np.ndarray, cycle_index: np.ndarray, cycles_completed: in
     """
     if soc.size == 0:
         return SocPerCycle(math.nan, math.nan, np.zeros(0), "no samples recorded")
-    idx = np.rint(cycle_index).astype(np.int64)
-    whole = np.arange(max(0, int(cycles_completed)))
+    # the cycle index is a whole number per sample, non-decreasing: searched against k -/+ 0.5
+    # (as the nearest whole number), with no integer copy of the channel
+    whole = np.arange(max(0, int(cycles_completed)), dtype=np.float64)
     # last sample of cycle k = one before the first sample of cycle k + 1
-    ends = np.searchsorted(idx, whole, side="right") - 1
-    present = ends >= np.searchsorted(idx, whole, side="left")  # cycle k has samples
+    ends = np.searchsorted(cycle_index, whole + 0.5, side="left") - 1
+    present = ends >= np.searchsorted(cycle_index, whole - 0.5, side="left")  # cycle k has samples
     ends = ends[present]
     boundary = np.concatenate(([soc[0]], soc[ends]))
     drops = -np.diff(boundary) * PCT_PER_UNIT

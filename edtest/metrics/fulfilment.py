@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from edtest.constants import PCT_PER_UNIT, RPM_PER_RADPS
+from edtest.metrics._arrays import BLOCK_ROWS, runs
 from edtest.record import RunRecord
 from edtest.signals import (
     COL_DEMAND_SPEED_RPM,
@@ -80,18 +81,12 @@ class Fulfilment:
 def _long_runs(flag: np.ndarray, min_len: int) -> np.ndarray:
     """``flag`` kept only in runs of more than ``min_len`` consecutive True samples."""
     out = np.zeros(flag.size, dtype=bool)
-    if flag.size == 0:
-        return out
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], flag.astype(np.int8), [0]))))
-    for a, b in zip(edges[::2], edges[1::2], strict=False):
-        if b - a > min_len:
-            out[a:b] = True
+    starts, stops = runs(flag)  # boolean edges: no integer copy of a whole run's flags
+    long = stops - starts > min_len
+    for a, b in zip(starts[long], stops[long], strict=True):
+        out[a:b] = True
     return out
 
-
-#: Rows per block: the flags of the whole run are kept (1 byte a sample), the channels are read
-#: a block at a time (a streamed run's record is on disk, edtest.table).
-BLOCK_ROWS = 1 << 20
 
 #: read(a, b) -> (demand torque N*m, demand speed rpm, measured torque N*m, status bits) of rows
 #: a..b.
@@ -114,7 +109,9 @@ def fulfilment(demand_torque_nm: np.ndarray, demand_speed_rpm: np.ndarray,
 def fulfilment_in_blocks(read: BlockReader, n: int, dt_s: float, *,
                          tolerance_pct: float = TOLERANCE_PCT, tolerance_nm: float = TOLERANCE_NM,
                          window_s: float = WINDOW_S) -> Fulfilment:
-    """:func:`fulfilment` of ``n`` rows read ``BLOCK_ROWS`` at a time by ``read(a, b)``."""
+    """:func:`fulfilment` of ``n`` rows read ``BLOCK_ROWS`` at a time by ``read(a, b)`` (the
+    flags of the whole run are kept, 1 byte a sample; the channels are read a block at a
+    time)."""
     if n == 0:
         nan = math.nan
         return Fulfilment(nan, nan, nan, nan, nan, nan, nan, "no samples recorded")

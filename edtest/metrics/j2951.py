@@ -77,6 +77,23 @@ def _smooth(v: np.ndarray) -> np.ndarray:
     return np.convolve(v, kernel, mode="same") / counts
 
 
+#: 10 Hz points interpolated at a time (numpy's interp makes a slope per source interval
+#: otherwise: 5 M of them for a depletion run).
+INTERP_POINTS = 1 << 16
+
+
+def _interp_in_blocks(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
+    """``numpy.interp(x, xp, fp)`` for increasing ``x``, ``INTERP_POINTS`` of x at a time, each
+    against the stretch of ``xp`` that brackets it (the same values)."""
+    out = np.empty(x.size)
+    for a in range(0, x.size, INTERP_POINTS):
+        xs = x[a:a + INTERP_POINTS]
+        lo = max(int(np.searchsorted(xp, xs[0], side="right")) - 1, 0)
+        hi = min(int(np.searchsorted(xp, xs[-1], side="left")) + 1, xp.size)
+        out[a:a + xs.size] = np.interp(xs, xp[lo:hi], fp[lo:hi])
+    return out
+
+
 def process_speed(time_s: np.ndarray, speed_kmh: np.ndarray) -> np.ndarray:
     """J2951 speed processing: 10 Hz, smoothed twice, standstill zeroed.
 
@@ -96,7 +113,8 @@ def process_speed(time_s: np.ndarray, speed_kmh: np.ndarray) -> np.ndarray:
         return np.zeros(0)
     n10 = int(math.floor((time_s[-1] - time_s[0]) / J2951_DT_S + 1e-9)) + 1
     grid_s = time_s[0] + J2951_DT_S * np.arange(n10)
-    v = np.interp(grid_s, time_s, speed_kmh) / KMH_PER_MPS
+    v = _interp_in_blocks(grid_s, time_s, speed_kmh)
+    v /= KMH_PER_MPS
     if v.size >= 2:
         v = _smooth(_smooth(v))
     v[v <= STANDSTILL_MPS] = 0.0
@@ -197,8 +215,13 @@ def j2951(
     -------
     J2951Result
     """
-    v_d = process_speed(time_s, driven_kmh)
-    v_t = process_speed(time_s, target_kmh)
+    return j2951_processed(process_speed(time_s, driven_kmh), process_speed(time_s, target_kmh),
+                           vehicle)
+
+
+def j2951_processed(v_d: np.ndarray, v_t: np.ndarray, vehicle: VehicleParams) -> J2951Result:
+    """:func:`j2951` of the processed 10 Hz traces (:func:`process_speed`, m/s): driven ``v_d``
+    and target ``v_t``."""
     drv, tgt = trace_terms(v_d, vehicle), trace_terms(v_t, vehicle)
     er = _rating(drv.ce_j, tgt.ce_j)
     dr = _rating(drv.distance_m, tgt.distance_m)
@@ -227,10 +250,12 @@ def j2951(
 
 
 def j2951_of(record: RunRecord, columns: Columns | None = None) -> J2951Result:
-    """:func:`j2951` of a record: ``meas_speed_kmh`` against ``demand_speed_kmh``."""
-    return j2951(
-        column(record, COL_TIME_S, columns),
-        column(record, COL_MEAS_SPEED_KMH, columns),
-        column(record, COL_DEMAND_SPEED_KMH, columns),
-        record.setup.vehicle,
-    )
+    """:func:`j2951` of a record: ``meas_speed_kmh`` against ``demand_speed_kmh``.
+
+    One speed channel at a time is read and brought to 10 Hz (a tenth of its rows), so the time
+    base and one channel are in memory, not the three.
+    """
+    time_s = column(record, COL_TIME_S, columns)
+    v_d = process_speed(time_s, column(record, COL_MEAS_SPEED_KMH, columns))
+    v_t = process_speed(time_s, column(record, COL_DEMAND_SPEED_KMH, columns))
+    return j2951_processed(v_d, v_t, record.setup.vehicle)

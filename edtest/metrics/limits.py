@@ -10,8 +10,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from edtest.constants import RPM_PER_RADPS, W_PER_KW
-from edtest.metrics._arrays import Columns, column
+from edtest.metrics._arrays import BLOCK_ROWS, Columns, block_reader, column
 from edtest.record import RunRecord
 from edtest.signals import (
     COL_DC_CURRENT_A,
@@ -85,10 +87,17 @@ def peaks(record: RunRecord, columns: Columns | None = None) -> Peaks:
 
     (i_lo, i_hi), (u_lo, u_hi) = lo_hi(COL_DC_CURRENT_A), lo_hi(COL_DC_VOLTAGE_V)
     p_lo, p_hi = lo_hi(COL_DC_POWER_W)
-    torque_nm = column(record, COL_MEAS_TORQUE_NM, columns)  # both read once, for their
-    speed_rpm = column(record, COL_MEAS_SPEED_RPM, columns)  # extremes and the shaft power
-    t_lo, t_hi, n_hi = float(torque_nm.min()), float(torque_nm.max()), float(speed_rpm.max())
-    torque_x_rpm = torque_nm * speed_rpm
+    # torque and speed a block of rows at a time, for their extremes and the shaft power
+    read = block_reader(record, (COL_MEAS_TORQUE_NM, COL_MEAS_SPEED_RPM), columns)
+    lows, highs, fastest, power = [], [], [], []
+    for a in range(0, record.n_steps, BLOCK_ROWS):
+        torque_nm, speed_rpm = read(a, min(a + BLOCK_ROWS, record.n_steps))
+        lows.append(torque_nm.min())
+        highs.append(torque_nm.max())
+        fastest.append(speed_rpm.max())
+        power.append((torque_nm * speed_rpm).max())
+    # numpy's reductions, as over the whole channel: a NaN anywhere is the extreme
+    t_lo, t_hi, n_hi = float(np.min(lows)), float(np.max(highs)), float(np.max(fastest))
     return Peaks(
         winding_temp_c=lo_hi(COL_WINDING_TEMP_C)[1],
         inverter_temp_c=lo_hi(COL_INVERTER_TEMP_C)[1],
@@ -98,7 +107,7 @@ def peaks(record: RunRecord, columns: Columns | None = None) -> Peaks:
         max_dc_voltage_v=u_hi,
         discharge_power_kw=max(0.0, p_hi) / W_PER_KW,
         regen_power_kw=max(0.0, -p_lo) / W_PER_KW,
-        mech_power_kw=max(0.0, float(torque_x_rpm.max()) / RPM_PER_RADPS) / W_PER_KW,
+        mech_power_kw=max(0.0, float(np.max(power)) / RPM_PER_RADPS) / W_PER_KW,
         max_speed_rpm=n_hi,
         max_torque_nm=t_hi,
         min_torque_nm=t_lo,

@@ -238,7 +238,7 @@ def _row_pass(d: np.ndarray, starts: np.ndarray, stops: np.ndarray, half: int, b
     figures (``run``) in one pass over the rows of ``d``.
 
     The tolerance band of the demand speed is built on the way, as
-    :func:`edtest.metrics.tracking.tolerance_band` builds it (the demand's min and max over
+    :func:`edtest.metrics.band.tolerance_band` builds it (the demand's min and max over
     ``[i - half, i + half]`` -/+ ``band_kmh``, the lower edge clipped at 0), from two monotonic
     queues of row indices (ring buffers of the window's length): no band arrays.
     """

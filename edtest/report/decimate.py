@@ -86,10 +86,14 @@ def envelope_indices(data: RecordData, n_buckets: int = DEFAULT_BUCKETS,
     # a streamed run's record on disk (edtest.table): the same pass over blocks of whole buckets
     step = max(1, BLOCK_ROWS // size) * size
     out[0, :] = 0
+    own = np.arange(cols.size, dtype=np.int64)  # the block holds only the channels drawn
     for a in range(0, n, step):
-        block = data.rows(a, min(a + step, n), cols.tolist())  # only the channels drawn
+        b = min(a + step, n)
+        block = np.empty((b - a, cols.size))
+        for j, c in enumerate(cols.tolist()):
+            block[:, j] = data[a:b, c]
         part = np.empty((2 * (-(-block.shape[0] // size)) + 2, cols.size), np.int64)
-        _envelope_kernel(block, cols.astype(np.int64), size, part)
+        _envelope_kernel(block, own, size, part)
         row = 1 + 2 * (a // size)
         out[row:row + part.shape[0] - 2] = part[1:-1] + a
     out[-1, :] = n - 1

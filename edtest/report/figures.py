@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from edtest.constants import PCT_PER_UNIT
-from edtest.metrics.tracking import tolerance_band
+from edtest.metrics.band import tolerance_band
 from edtest.report import plotstyle as ps
 from edtest.report.cyclestats import STEP_NM, Span, limited_spans, spans_text
 from edtest.report.decimate import band_buckets

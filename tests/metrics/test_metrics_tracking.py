@@ -6,14 +6,8 @@ import numpy as np
 import pytest
 from metrics_synth import make_record
 
-from edtest.metrics.tracking import (
-    band_following,
-    excursions_within,
-    speed_band,
-    speed_tracking,
-    tolerance_band,
-    torque_tracking,
-)
+from edtest.metrics.band import band_following, speed_band, tolerance_band
+from edtest.metrics.tracking import excursions_within, speed_tracking, torque_tracking
 
 DT = 0.01
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from edtest.metrics.tracking import band_following
+from edtest.metrics.band import band_following
 
 
 def test_nan_samples_are_outside_the_band() -> None:

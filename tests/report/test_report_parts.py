@@ -12,7 +12,8 @@ from report_synth import synthetic_record
 from edtest.checks.result import CheckResult
 from edtest.constants import RPM_PER_RADPS
 from edtest.metrics import Metric
-from edtest.metrics.tracking import tolerance_band, tracking_error
+from edtest.metrics.band import tolerance_band
+from edtest.metrics.tracking import tracking_error
 from edtest.params import EdsParams
 from edtest.record import StopCode, StopReason
 from edtest.report.cyclestats import cycle_stats
@@ -133,7 +134,7 @@ def test_run_speed_rms_from_the_cycle_pass_is_the_whole_run_rms() -> None:
 
 def test_cycle_band_share_is_the_metrics_tolerance_band() -> None:
     """The per-cycle pass builds the band on the fly: the same samples inside as
-    edtest.metrics.tracking.tolerance_band over the whole record gives."""
+    edtest.metrics.band.tolerance_band over the whole record gives."""
     rec = synthetic_record(3, 0.05, noise_kmh=1.5, seed=4)  # samples leave the band
     d = rec.data
     lower, upper = tolerance_band(np.ascontiguousarray(d[:, COL_DEMAND_SPEED_KMH]), rec.dt_s,

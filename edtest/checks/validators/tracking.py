@@ -10,8 +10,9 @@ from pydantic import Field, model_validator
 
 from edtest.checks.registry import CheckContext, CheckParams, fmt, register, result
 from edtest.checks.result import CheckResult
+from edtest.metrics.band import BAND_KMH, WINDOW_S, speed_band
 from edtest.metrics.j2951 import j2951_of
-from edtest.metrics.tracking import BAND_KMH, WINDOW_S, excursions_within, speed_band
+from edtest.metrics.tracking import excursions_within
 
 Index = Literal["ER", "DR", "EER", "ASCR", "IWR"]
 _INDEX_KEYS = {"ER": "er_pct", "DR": "dr_pct", "EER": "eer_pct", "ASCR": "ascr_pct", "IWR": "iwr_pct"}
