@@ -10,11 +10,11 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
-from collections.abc import Callable
-from contextlib import nullcontext
+from collections.abc import Callable, Mapping, Sequence
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypedDict
 
 from edtest.checks.registry import run_checks
 from edtest.checks.result import CheckResult
@@ -143,7 +143,7 @@ def execute_plan(plan: Plan, system: str | None, *, bench: BenchOptions, report_
                              progress=progress, recording=recording)
 
 
-def _execute_plan(plan: Any, system: str | None, *, bench: BenchOptions, report_root: Path | None,
+def _execute_plan(plan: Plan, system: str | None, *, bench: BenchOptions, report_root: Path | None,
                   pdf: bool, progress: ProgressFn | None,
                   recording: StreamOptions | None) -> PlanRun:
     from edtest import livefolder
@@ -261,7 +261,14 @@ def _baseline_without_preview(run: PlanRun, record: RunRecord, setup: TestSetup,
         "speed tracking RMS reduction of preview against no preview")
 
 
-def _segment_weighting(cycle: str, vehicle_class: str | None) -> dict[str, Any]:  # kwargs
+class SegmentWeighting(TypedDict, total=False):
+    """Keyword arguments of :func:`~edtest.metrics.core.compute_metrics` for a weighted cycle."""
+
+    segments: Sequence[Any]  # (name, start_s, end_s) per segment
+    segment_weights: Mapping[str, float]
+
+
+def _segment_weighting(cycle: str, vehicle_class: str | None) -> SegmentWeighting:
     """``segments=`` and ``segment_weights=`` for the metrics, when the plan weights its cycle
     (C-WTVC with a vehicle class); nothing otherwise."""
     from edtest.cycles import cycle_segments, find_builtin, segment_weights
@@ -340,7 +347,8 @@ def _record_of(run: PlanRun) -> RunRecord:
     return run.record
 
 
-def _phase(progress: ProgressFn | None, name: str, done: str | None = None) -> Any:
+def _phase(progress: ProgressFn | None, name: str,
+           done: str | None = None) -> AbstractContextManager[Any]:
     """``progress.phase(name, done)`` when the progress shows phases, else a no-op context."""
     phase = getattr(progress, "phase", None)
     return phase(name, done) if phase is not None else nullcontext()

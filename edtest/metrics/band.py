@@ -284,5 +284,9 @@ def speed_band(
     """:func:`band_following` of a record's ``meas_speed_kmh`` around ``demand_speed_kmh``, its
     channels read a block of rows at a time."""
     read = block_reader(record, (COL_TIME_S, COL_MEAS_SPEED_KMH, COL_DEMAND_SPEED_KMH), columns)
-    return band_in_blocks(lambda a, b: tuple(read(a, b)),  # type: ignore[arg-type, return-value]
-                          record.n_steps, record.dt_s, band_kmh, window_s)
+
+    def triple(a: int, b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        time_s, measured_kmh, trace_kmh = read(a, b)
+        return time_s, measured_kmh, trace_kmh
+
+    return band_in_blocks(triple, record.n_steps, record.dt_s, band_kmh, window_s)

@@ -268,13 +268,16 @@ def fluctuation_in_blocks(read: Callable[[int, int], tuple[np.ndarray, np.ndarra
 
 
 def torque_fluctuation_of(
-    record: RunRecord, columns: Columns | None = None, **kwargs: float
+    record: RunRecord, columns: Columns | None = None, *, window_s: float = 0.5,
+    settle_s: float = 0.3, steady_tol_nm: float = 1.0, min_abs_torque_nm: float = 1.0,
 ) -> TorqueFluctuation:
-    """:func:`torque_fluctuation` of a record's ``cmd_torque_nm`` and ``meas_torque_nm``.
-
-    Keyword arguments (``window_s``, ``settle_s``, ``steady_tol_nm``, ``min_abs_torque_nm``)
-    go to :func:`torque_fluctuation`.
-    """
+    """:func:`torque_fluctuation` of a record's ``cmd_torque_nm`` and ``meas_torque_nm``, read a
+    block of rows at a time (the keywords as for :func:`torque_fluctuation`)."""
     read = block_reader(record, (COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM), columns)
-    return fluctuation_in_blocks(lambda a, b: tuple(read(a, b)),  # type: ignore[arg-type,return-value]
-                                 record.n_steps, record.dt_s, **kwargs)
+
+    def pair(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+        cmd, meas = read(a, b)
+        return cmd, meas
+
+    return fluctuation_in_blocks(pair, record.n_steps, record.dt_s, window_s, settle_s,
+                                 steady_tol_nm, min_abs_torque_nm)
