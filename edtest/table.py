@@ -257,6 +257,11 @@ class ChannelFiles:
             out[:, c] = self._read(c, 0, self.n_rows)
         return out if dtype is None else out.astype(dtype)
 
+    def drop_cache(self) -> None:
+        """Forget the channels kept for re-use (their memory returns once no caller holds
+        them)."""
+        self._cache.clear()
+
     def close(self) -> None:
         """Close the file (its space returns to the disk); the reader is unusable after."""
         self._file.close()

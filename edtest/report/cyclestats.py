@@ -127,7 +127,8 @@ _SUMS = ("count", "out_j", "in_j", "dist_m", "err2", "inside", "terr_max", "terr
 def cycle_stats(record: RunRecord) -> CycleStats:
     """The per-cycle figures of ``record``: one compiled pass over the full-rate rows."""
     d, dt = record.data, record.dt_s
-    index, starts, stops = cycle_bounds(d[:, COL_CYCLE_INDEX])
+    index, starts, stops = cycle_bounds(  # channel files: the stored values, not kept
+        d.raw(COL_CYCLE_INDEX, 0, d.shape[0]) if isinstance(d, ChannelFiles) else d[:, COL_CYCLE_INDEX])
     half = int(round(BAND_S / dt))  # the band's window: 2 * half + 1 samples (window_samples)
     k = max(1, int(round(STEP_WINDOW_S / dt)))
     acc = np.zeros((starts.size, len(_SUMS)))
@@ -164,8 +165,9 @@ _ROW_PASS_CHANNELS = (COL_DC_POWER_W, COL_MEAS_SPEED_KMH, COL_DEMAND_SPEED_KMH, 
                       COL_DEMAND_TORQUE_NM, COL_STATUS_BITS, COL_WINDING_TEMP_C,
                       COL_INVERTER_TEMP_C)
 
-#: Rows of a streamed run's record (:mod:`edtest.table`) read per block of whole cycles: 42 MB.
-BLOCK_ROWS = 1 << 18
+#: Rows of a streamed run's record (:mod:`edtest.table`) read per block of whole cycles (at
+#: least one cycle: a CCBC cycle is 131,400 rows, 21 MB as the block's 20 float64 channels).
+BLOCK_ROWS = 1 << 17
 
 
 def _row_pass_in_blocks(d: ChannelFiles, starts: np.ndarray, stops: np.ndarray, half: int,

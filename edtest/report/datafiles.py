@@ -58,15 +58,22 @@ def channel_dtypes(record: RunRecord, float_dtype: type) -> list[np.dtype]:
     out = []
     for i, ch in enumerate(CHANNELS):
         dtype = INTEGER_CHANNELS.get(ch.name)
-        if dtype is not None and record.n_steps:
-            col = record.data[:, i]
-            info = np.iinfo(dtype)
-            lo, hi = float(np.min(col)), float(np.max(col))  # NaN propagates: not integer
-            if info.min <= lo and hi <= info.max and np.array_equal(col, np.floor(col)):
-                out.append(np.dtype(dtype))
-                continue
+        if dtype is not None and record.n_steps and _whole_numbers_in(record, i, np.iinfo(dtype)):
+            out.append(np.dtype(dtype))
+            continue
         out.append(np.dtype(np.float64 if i == COL_TIME_S else float_dtype))
     return out
+
+
+def _whole_numbers_in(record: RunRecord, col: int, info: np.iinfo) -> bool:
+    """True when every value of channel ``col`` is a whole number within ``info``'s range (read
+    ``CHUNK_ROWS`` rows at a time; a NaN is not a whole number)."""
+    for a in range(0, record.n_steps, CHUNK_ROWS):
+        x = record.data[a:a + CHUNK_ROWS, col]
+        lo, hi = float(np.min(x)), float(np.max(x))  # NaN propagates: not whole
+        if not (info.min <= lo and hi <= info.max and np.array_equal(x, np.floor(x))):
+            return False
+    return True
 
 
 def stored_dtypes(record: RunRecord) -> list[np.dtype]:

@@ -44,6 +44,7 @@ from edtest.report.render import render_html, render_pdf, render_text, warm_up_p
 from edtest.report.results import cycle_rows
 from edtest.report.safety import safety_record
 from edtest.report.summary import build_summary, write_summary
+from edtest.table import ChannelFiles
 
 #: What each file of the folder holds (for the report's file table).
 CONTENT = {
@@ -57,10 +58,10 @@ CONTENT = {
 
 
 def file_sha256(path: Path) -> str:
-    """Hex SHA-256 of a file, read in 8 MB blocks."""
+    """Hex SHA-256 of a file, read in 1 MiB blocks."""
     h = hashlib.sha256()
     with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 23), b""):
+        for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
 
@@ -190,6 +191,10 @@ def write_run_folder(
             clock.lap("figures")
             views = interactive_figures(plots)
             clock.lap("interactive")
+            stats = plots.stats
+            del plots  # the reduced record: nothing of it is drawn after here
+            if isinstance(record.data, ChannelFiles):
+                record.data.drop_cache()  # the channel last read, not needed by the HTML/PDF
             if pdf:  # while the data files are written: the PDF waits for their hashes
                 warm_up_pdf()
                 clock.lap("pdf_warm_up")
@@ -197,7 +202,7 @@ def write_run_folder(
             clock.lap("data_files_wait")
         files = _files(folder, hashes, figures, can_logs, bool(plan.content), pdf)
         ctx = run_context(record, metrics, results, ident, plan, figures, files, can_logs)
-        ctx["cycle_rows"] = cycle_rows(plots.stats)
+        ctx["cycle_rows"] = cycle_rows(stats)
         html = render_html("run.html.j2", {**ctx, "interactive": views,
                                            "plotly_js": plotly_js()}, folder / "report.html")
         clock.lap("html")

@@ -55,6 +55,30 @@ class Window:
     t1_s: float
     cycle_index: int
 
+class TimeBase:
+    """A record's time base, s, read where it is indexed: a slice, an index array or one row
+    (a streamed run's 44 MB channel is never held whole by the figures)."""
+
+    def __init__(self, record: RunRecord) -> None:
+        self._data, self._n = record.data, record.n_steps
+
+    def __getitem__(self, key: Any) -> Any:
+        return self._data[key, COL_TIME_S]
+
+    def searchsorted(self, value: float, side: str = "left") -> int:
+        """``numpy.searchsorted(time, value, side)`` of the increasing time base (a bisection
+        that reads one row a step)."""
+        lo, hi = 0, self._n
+        while lo < hi:
+            mid = (lo + hi) // 2
+            t = float(self._data[mid, COL_TIME_S])
+            if t < value or (side == "right" and t == value):
+                lo = mid + 1
+            else:
+                hi = mid
+        return lo
+
+
 class RunView:
     """One run record reduced for its figures, drawn into ``folder / "figures"``.
 
@@ -76,7 +100,7 @@ class RunView:
         self.record = record
         self.results = results or []
         self.dir = folder / "figures"
-        self.t = record.data[:, COL_TIME_S]
+        self.t = TimeBase(record)
         self.ax = ps.time_axis(record.duration_s)
         self.stats = cycle_stats(record)
         self.zoom_requested = _zoom_request(record.meta)
@@ -110,11 +134,9 @@ class RunView:
         st = self.stats
         if self.record.n_steps < 3 or len(st) == 0:
             return []
-        t_cyc = self.col(COL_CYCLE_TIME_S)
-
         def window(pos: int, c0: float, c1: float) -> Window | None:
             i0, i1 = int(st.start[pos]), int(st.stop[pos])
-            tc = t_cyc[i0:i1]
+            tc = self.col(COL_CYCLE_TIME_S, slice(i0, i1))  # that cycle's rows only
             if tc.size < 2 or c0 >= float(tc[-1]):
                 return None
             base = float(self.t[i0] - tc[0])
@@ -128,7 +150,7 @@ class RunView:
             t0, t1 = busiest_window(self.t[i0:i1], self.col(COL_DEMAND_SPEED_KMH, slice(i0, i1)),
                                     ZOOM_S, start_s=float(self.t[i0]),
                                     end_s=float(self.t[i1 - 1]))
-            base = float(self.t[i0] - t_cyc[i0])
+            base = float(self.t[i0] - self.record.data[i0, COL_CYCLE_TIME_S])
             c0, c1 = t0 - base, t1 - base
         wins = [w for w in [window(0, c0, c1)] if w is not None]
         whole = np.flatnonzero(st.complete)
@@ -140,8 +162,8 @@ class RunView:
 
     def window_slice(self, w: Window, margin_s: float = 0.0) -> slice:
         """Rows of window ``w``, widened by ``margin_s`` (s) on both sides."""
-        i0 = int(np.searchsorted(self.t, w.t0_s - margin_s))
-        i1 = int(np.searchsorted(self.t, w.t1_s + margin_s, side="right"))
+        i0 = self.t.searchsorted(w.t0_s - margin_s)
+        i1 = self.t.searchsorted(w.t1_s + margin_s, side="right")
         return slice(i0, i1)
 
 

@@ -122,3 +122,18 @@ def test_chunked_writing_joins_the_chunks(tmp_path: Path, monkeypatch) -> None:
     table = pq.read_table(df.write_parquet(rec, tmp_path / "c.parquet"))
     np.testing.assert_array_equal(table.column("time_s").to_numpy(), rec["time_s"])
     assert_as_stored(table.column("dc_power_w").to_numpy(), rec["dc_power_w"], "dc_power_w")
+
+
+@pytest.mark.parametrize("bad", [0.5, np.nan, -1.0])
+def test_a_counter_is_whole_only_if_every_chunk_is(bad, monkeypatch) -> None:
+    """The counters' storage type is judged a chunk at a time: a fraction, a NaN or a value
+    below uint32's range in the last chunk makes the channel float."""
+    import edtest.report.datafiles as datafiles
+
+    rec = synthetic_record(1, 0.5)
+    monkeypatch.setattr(datafiles, "CHUNK_ROWS", 7)
+    dtypes = datafiles.channel_dtypes(rec, np.float32)
+    assert dtypes[COL_CYCLE_INDEX] == np.uint32 and dtypes[COL_STATUS_BITS] == np.uint32
+    rec.data[-1, COL_STATUS_BITS] = bad
+    dtypes = datafiles.channel_dtypes(rec, np.float32)
+    assert dtypes[COL_STATUS_BITS] == np.float32 and dtypes[COL_CYCLE_INDEX] == np.uint32
