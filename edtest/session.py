@@ -7,6 +7,7 @@ pytest's collection, items, exit codes and terminal output.
 
 from __future__ import annotations
 
+import gc
 import os
 import shutil
 import tempfile
@@ -349,7 +350,12 @@ def _record_of(run: PlanRun) -> RunRecord:
 
 def _phase(progress: ProgressFn | None, name: str,
            done: str | None = None) -> AbstractContextManager[Any]:
-    """``progress.phase(name, done)`` when the progress shows phases, else a no-op context."""
+    """``progress.phase(name, done)`` when the progress shows phases, else a no-op context.
+
+    Each phase starts with a full garbage collection: what the phase before left in reference
+    cycles (the run's, the figures') is freed before the next allocates its arrays.
+    """
+    gc.collect()
     phase = getattr(progress, "phase", None)
     return phase(name, done) if phase is not None else nullcontext()
 

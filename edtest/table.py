@@ -257,6 +257,19 @@ class ChannelFiles:
             out[:, c] = self._read(c, 0, self.n_rows)
         return out if dtype is None else out.astype(dtype)
 
+    def searchsorted(self, col: int, value: float, side: str = "left") -> int:
+        """``numpy.searchsorted(self.column(col), value, side)`` of an increasing channel (the
+        time base): a bisection that reads one row a step, not the channel."""
+        lo, hi = 0, self.n_rows
+        while lo < hi:
+            mid = (lo + hi) // 2
+            v = float(self._read(col, mid, mid + 1)[0])
+            if v < value or (side == "right" and v == value):
+                lo = mid + 1
+            else:
+                hi = mid
+        return lo
+
     def drop_cache(self) -> None:
         """Forget the channels kept for re-use (their memory returns once no caller holds
         them)."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import Literal
 
 import numba
 import numpy as np
@@ -136,6 +137,19 @@ def block_reader(record: RunRecord, cols: Sequence[int],
         return lambda a, b: [data[a:b, c] for c in cols]
     arrays = [column(record, c, columns) for c in cols]
     return lambda a, b: [x[a:b] for x in arrays]
+
+
+#: ``numpy.searchsorted``'s side.
+Side = Literal["left", "right"]
+
+
+def row_search(record: RunRecord, col: int, value: float, side: Side = "left",
+               columns: Columns | None = None) -> int:
+    """``numpy.searchsorted`` of ``value`` in an increasing channel ``col`` (the time base):
+    a streamed run's channel files bisect, reading a row a step, not the channel."""
+    if isinstance(record.data, ChannelFiles):
+        return record.data.searchsorted(col, value, side)
+    return int(np.searchsorted(column(record, col, columns), value, side=side))
 
 
 def integrate(values: np.ndarray, dt_s: float) -> float:

@@ -31,6 +31,7 @@ A region that was never visited gives NaN with a reason (the check fails with th
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -38,7 +39,7 @@ import numpy as np
 
 from edtest.constants import J_PER_KWH, PCT_PER_UNIT, rpm_to_radps
 from edtest.errors import InputError
-from edtest.metrics._arrays import Columns, column
+from edtest.metrics._arrays import BLOCK_ROWS, Columns, block_reader
 from edtest.record import RunRecord
 from edtest.signals import COL_DC_POWER_W, COL_MEAS_SPEED_RPM, COL_MEAS_TORQUE_NM
 
@@ -133,6 +134,18 @@ def region_efficiency(
     InputError
         When the torque range straddles zero or a range is reversed.
     """
+    _check_ranges(speed_range_rpm, torque_range_nm)
+
+    def read(a: int, b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return speed_rpm[a:b], torque_nm[a:b], dc_power_w[a:b]
+
+    return region_in_blocks(read, int(speed_rpm.size), dt_s, speed_range_rpm, torque_range_nm,
+                            rotor_inertia_kgm2)
+
+
+def _check_ranges(speed_range_rpm: tuple[float, float],
+                  torque_range_nm: tuple[float, float]) -> None:
+    """Refuse a reversed range (and, through :func:`_mode_of`, one straddling zero torque)."""
     (n_lo, n_hi), (t_lo, t_hi) = speed_range_rpm, torque_range_nm
     if n_lo > n_hi or t_lo > t_hi:
         raise InputError(
@@ -140,20 +153,42 @@ def region_efficiency(
             f"torque {t_lo:g}..{t_hi:g} N*m",
             field="region",
         )
+    _mode_of(torque_range_nm)
+
+
+def region_in_blocks(read: Callable[[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]],
+                     n_rows: int, dt_s: float, speed_range_rpm: tuple[float, float],
+                     torque_range_nm: tuple[float, float],
+                     rotor_inertia_kgm2: float = 0.0) -> RegionEfficiency:
+    """:func:`region_efficiency` of ``n_rows`` rows read ``BLOCK_ROWS`` at a time by
+    ``read(a, b)`` (-> speed rpm, torque N*m, DC power W of rows ``a..b``).
+
+    The sums are gathered over the blocks; the rotor's kinetic energy is taken at the first and
+    last sample of each stretch in the region, a stretch that crosses a block boundary counted
+    once (:class:`_Stretches`).
+    """
+    (n_lo, n_hi), (t_lo, t_hi) = speed_range_rpm, torque_range_nm
     mode = _mode_of(torque_range_nm)
-    inside = (speed_rpm >= n_lo) & (speed_rpm <= n_hi) & (torque_nm >= t_lo) & (torque_nm <= t_hi)
-    inside &= (torque_nm > 0.0) if mode == "motoring" else (torque_nm < 0.0)
-    n = int(np.count_nonzero(inside))
+    n, mech_j, dc_j = 0, 0.0, 0.0
+    stretches = _Stretches()
+    for a in range(0, n_rows, BLOCK_ROWS):
+        speed, torque, dc = read(a, min(a + BLOCK_ROWS, n_rows))
+        inside = (speed >= n_lo) & (speed <= n_hi) & (torque >= t_lo) & (torque <= t_hi)
+        inside &= (torque > 0.0) if mode == "motoring" else (torque < 0.0)
+        n += int(np.count_nonzero(inside))
+        mech_j += float(np.dot(torque[inside], rpm_to_radps(speed[inside]))) * dt_s
+        dc_j += float(dc[inside].sum())
+        if rotor_inertia_kgm2 != 0.0:
+            stretches.add(inside, rpm_to_radps(speed))
+    mech_j += 0.5 * rotor_inertia_kgm2 * stretches.w2_gain()
     label = f"{n_lo:g}-{n_hi:g} rpm, {t_lo:g}..{t_hi:g} N*m"
     if n == 0:
         return RegionEfficiency(
             math.nan, mode, 0.0, 0.0, 0.0, 0, f"operating region {label} was never visited"
         )
     sign = 1.0 if mode == "motoring" else -1.0
-    mech_j = float(np.dot(torque_nm[inside], rpm_to_radps(speed_rpm[inside]))) * dt_s
-    mech_j += rotor_kinetic_change_j(speed_rpm, inside, rotor_inertia_kgm2)
     mech_kwh = sign * mech_j / J_PER_KWH
-    dc_kwh = sign * float(dc_power_w[inside].sum()) * dt_s / J_PER_KWH
+    dc_kwh = sign * dc_j * dt_s / J_PER_KWH
     num, den = (mech_kwh, dc_kwh) if mode == "motoring" else (dc_kwh, mech_kwh)
     reason = ""
     if den <= 0.0:
@@ -167,29 +202,32 @@ def region_efficiency(
     return RegionEfficiency(eff, mode, mech_kwh, dc_kwh, n * dt_s, n, reason)
 
 
-def rotor_kinetic_change_j(speed_rpm: np.ndarray, inside: np.ndarray,
-                           rotor_inertia_kgm2: float) -> float:
-    """The rotor's kinetic energy gained over the stretches where ``inside`` holds, J.
+class _Stretches:
+    """The stretches of a region mask fed a block at a time: the sum over them of
+    omega_last^2 - omega_first^2 (rad/s squared), a stretch across blocks counted once."""
 
-    Over a stretch of samples i0..i1 the energy is J (omega_i1^2 - omega_i0^2) / 2, the exact
-    sum of J omega alpha dt; the stretches' energies are added.
+    def __init__(self) -> None:
+        self.inside_before = False  # the last sample of the block before was in the region
+        self.w_before = 0.0  # its speed, rad/s
+        self.total = 0.0
 
-    Parameters
-    ----------
-    speed_rpm
-        Measured motor speed, rpm.
-    inside
-        Boolean mask of the samples in the region.
-    rotor_inertia_kgm2
-        Rotor inertia, kg*m^2.
-    """
-    if rotor_inertia_kgm2 == 0.0 or not inside.any():
-        return 0.0
-    edges = np.diff(inside.astype(np.int8), prepend=np.int8(0), append=np.int8(0))
-    first = np.flatnonzero(edges == 1)
-    last = np.flatnonzero(edges == -1) - 1
-    w_first, w_last = rpm_to_radps(speed_rpm[first]), rpm_to_radps(speed_rpm[last])
-    return 0.5 * rotor_inertia_kgm2 * float(np.sum(w_last * w_last - w_first * w_first))
+    def add(self, inside: np.ndarray, w_radps: np.ndarray) -> None:
+        """One block: its mask and its speeds, rad/s."""
+        if not inside.size:
+            return
+        edges = np.diff(inside.astype(np.int8), prepend=np.int8(self.inside_before))
+        first = np.flatnonzero(edges == 1)
+        ends = np.flatnonzero(edges == -1)  # the sample after a stretch's last
+        w_first = w_radps[first]
+        w_last = np.where(ends > 0, w_radps[np.maximum(ends - 1, 0)], self.w_before)
+        self.total += float(np.sum(w_last * w_last)) - float(np.sum(w_first * w_first))
+        self.inside_before, self.w_before = bool(inside[-1]), float(w_radps[-1])
+
+    def w2_gain(self) -> float:
+        """The sum, a stretch still open at the end closed at the last sample."""
+        if self.inside_before:
+            return self.total + self.w_before * self.w_before
+        return self.total
 
 
 def region_columns(record: RunRecord) -> Columns:
@@ -209,12 +247,12 @@ def region_efficiency_of(
     Pass one :class:`~edtest.metrics._arrays.Columns` of the record (``region_columns(record)``)
     when evaluating several regions, so the channels are copied once.
     """
-    return region_efficiency(
-        column(record, COL_MEAS_SPEED_RPM, columns),
-        column(record, COL_MEAS_TORQUE_NM, columns),
-        column(record, COL_DC_POWER_W, columns),
-        record.dt_s,
-        speed_range_rpm,
-        torque_range_nm,
-        record.setup.eds.rotor_inertia_kgm2,
-    )
+    _check_ranges(speed_range_rpm, torque_range_nm)
+    read = block_reader(record, (COL_MEAS_SPEED_RPM, COL_MEAS_TORQUE_NM, COL_DC_POWER_W), columns)
+
+    def triple(a: int, b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        speed, torque, dc = read(a, b)
+        return speed, torque, dc
+
+    return region_in_blocks(triple, record.n_steps, record.dt_s, speed_range_rpm,
+                            torque_range_nm, record.setup.eds.rotor_inertia_kgm2)

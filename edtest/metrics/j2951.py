@@ -28,12 +28,13 @@ the processed 10 Hz speeds, in km/h.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from edtest.constants import KMH_PER_MPS, PCT_PER_UNIT
-from edtest.metrics._arrays import Columns, column, ratio
+from edtest.metrics._arrays import Columns, Side, block_reader, ratio, row_search
 from edtest.params import GradeProfile, VehicleParams
 from edtest.record import RunRecord
 from edtest.signals import COL_DEMAND_SPEED_KMH, COL_MEAS_SPEED_KMH, COL_TIME_S
@@ -82,16 +83,37 @@ def _smooth(v: np.ndarray) -> np.ndarray:
 INTERP_POINTS = 1 << 16
 
 
-def _interp_in_blocks(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
-    """``numpy.interp(x, xp, fp)`` for increasing ``x``, ``INTERP_POINTS`` of x at a time, each
-    against the stretch of ``xp`` that brackets it (the same values)."""
+#: read(lo, hi) -> (times s, values) of rows lo..hi; search(t, side) -> row (searchsorted).
+StretchReader = Callable[[int, int], tuple[np.ndarray, np.ndarray]]
+RowSearch = Callable[[float, Side], int]
+
+
+def _interp_in_blocks(x: np.ndarray, n: int, search: RowSearch, read: StretchReader) -> np.ndarray:
+    """``numpy.interp(x, time, values)`` of ``n`` rows for increasing ``x``, ``INTERP_POINTS``
+    of x at a time, each against the stretch of rows that brackets it (the same values)."""
     out = np.empty(x.size)
     for a in range(0, x.size, INTERP_POINTS):
         xs = x[a:a + INTERP_POINTS]
-        lo = max(int(np.searchsorted(xp, xs[0], side="right")) - 1, 0)
-        hi = min(int(np.searchsorted(xp, xs[-1], side="left")) + 1, xp.size)
-        out[a:a + xs.size] = np.interp(xs, xp[lo:hi], fp[lo:hi])
+        lo = max(search(float(xs[0]), "right") - 1, 0)
+        hi = min(search(float(xs[-1]), "left") + 1, n)
+        out[a:a + xs.size] = np.interp(xs, *read(lo, hi))
     return out
+
+
+def _processed(first_s: float, last_s: float, n: int, search: RowSearch,
+               read: StretchReader) -> np.ndarray:
+    """The J2951 processing of ``n`` rows from ``first_s`` to ``last_s`` (see
+    :func:`process_speed`), m/s."""
+    if n == 0:
+        return np.zeros(0)
+    n10 = int(math.floor((last_s - first_s) / J2951_DT_S + 1e-9)) + 1
+    grid_s = first_s + J2951_DT_S * np.arange(n10)
+    v = _interp_in_blocks(grid_s, n, search, read)
+    v /= KMH_PER_MPS
+    if v.size >= 2:
+        v = _smooth(_smooth(v))
+    v[v <= STANDSTILL_MPS] = 0.0
+    return v
 
 
 def process_speed(time_s: np.ndarray, speed_kmh: np.ndarray) -> np.ndarray:
@@ -111,14 +133,25 @@ def process_speed(time_s: np.ndarray, speed_kmh: np.ndarray) -> np.ndarray:
     """
     if time_s.size == 0:
         return np.zeros(0)
-    n10 = int(math.floor((time_s[-1] - time_s[0]) / J2951_DT_S + 1e-9)) + 1
-    grid_s = time_s[0] + J2951_DT_S * np.arange(n10)
-    v = _interp_in_blocks(grid_s, time_s, speed_kmh)
-    v /= KMH_PER_MPS
-    if v.size >= 2:
-        v = _smooth(_smooth(v))
-    v[v <= STANDSTILL_MPS] = 0.0
-    return v
+    return _processed(float(time_s[0]), float(time_s[-1]), int(time_s.size),
+                      lambda t, side: int(np.searchsorted(time_s, t, side=side)),
+                      lambda lo, hi: (time_s[lo:hi], speed_kmh[lo:hi]))
+
+
+def process_speed_of(record: RunRecord, col: int, columns: Columns | None = None) -> np.ndarray:
+    """:func:`process_speed` of a record's channel ``col`` (km/h) on its time base, read a
+    stretch of rows at a time (a streamed run's channels are never read whole), m/s."""
+    n = record.n_steps
+    if n == 0:
+        return np.zeros(0)
+    read = block_reader(record, (COL_TIME_S, col), columns)
+
+    def stretch(lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
+        time_s, values = read(lo, hi)
+        return time_s, values
+
+    return _processed(float(record.data[0, COL_TIME_S]), float(record.data[n - 1, COL_TIME_S]),
+                      n, lambda t, side: row_search(record, COL_TIME_S, t, side, columns), stretch)
 
 
 @dataclass(frozen=True)
@@ -252,10 +285,9 @@ def j2951_processed(v_d: np.ndarray, v_t: np.ndarray, vehicle: VehicleParams) ->
 def j2951_of(record: RunRecord, columns: Columns | None = None) -> J2951Result:
     """:func:`j2951` of a record: ``meas_speed_kmh`` against ``demand_speed_kmh``.
 
-    One speed channel at a time is read and brought to 10 Hz (a tenth of its rows), so the time
-    base and one channel are in memory, not the three.
+    Each speed channel is brought to 10 Hz (a tenth of its rows) a stretch of rows at a time, so
+    neither it nor the time base is in memory whole.
     """
-    time_s = column(record, COL_TIME_S, columns)
-    v_d = process_speed(time_s, column(record, COL_MEAS_SPEED_KMH, columns))
-    v_t = process_speed(time_s, column(record, COL_DEMAND_SPEED_KMH, columns))
+    v_d = process_speed_of(record, COL_MEAS_SPEED_KMH, columns)
+    v_t = process_speed_of(record, COL_DEMAND_SPEED_KMH, columns)
     return j2951_processed(v_d, v_t, record.setup.vehicle)

@@ -11,6 +11,7 @@ the report prints under it.
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Callable
 from typing import Any
 
@@ -226,6 +227,10 @@ class RunPlots(RunView):
             self.speed_zoom, self.torque, self.battery, self.temperatures,
         ]
         makers += more_figures(self)
+        specs = []
         with ps.style():
-            specs = [m() for m in makers]
+            for make in makers:
+                specs.append(make())
+                gc.collect()  # a figure is a reference cycle (figure <-> canvas, axes): its
+                # arrays go now, not at some later full collection, so figures do not pile up
         return [s for s in specs if s is not None]

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from edtest.checks.result import CheckResult
+from edtest.metrics._arrays import Side, row_search
 from edtest.record import RunRecord
 from edtest.report import plotstyle as ps
 from edtest.report.cyclestats import cycle_stats
@@ -60,23 +61,15 @@ class TimeBase:
     (a streamed run's 44 MB channel is never held whole by the figures)."""
 
     def __init__(self, record: RunRecord) -> None:
-        self._data, self._n = record.data, record.n_steps
+        self._record, self._data = record, record.data
 
     def __getitem__(self, key: Any) -> Any:
         return self._data[key, COL_TIME_S]
 
-    def searchsorted(self, value: float, side: str = "left") -> int:
-        """``numpy.searchsorted(time, value, side)`` of the increasing time base (a bisection
-        that reads one row a step)."""
-        lo, hi = 0, self._n
-        while lo < hi:
-            mid = (lo + hi) // 2
-            t = float(self._data[mid, COL_TIME_S])
-            if t < value or (side == "right" and t == value):
-                lo = mid + 1
-            else:
-                hi = mid
-        return lo
+    def searchsorted(self, value: float, side: Side = "left") -> int:
+        """``numpy.searchsorted(time, value, side)`` of the increasing time base (channel files
+        bisect, reading a row a step)."""
+        return row_search(self._record, COL_TIME_S, value, side)
 
 
 class RunView:

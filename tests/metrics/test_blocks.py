@@ -135,4 +135,71 @@ def test_the_j2951_resampling_in_blocks_is_numpys_interp(monkeypatch):
     x.sort()
     for points in (1, 7, 1_000, x.size):
         monkeypatch.setattr(j2951, "INTERP_POINTS", points)
-        assert np.array_equal(j2951._interp_in_blocks(x, xp, fp), np.interp(x, xp, fp))
+        got = j2951._interp_in_blocks(x, xp.size,
+                                      lambda t, side: int(np.searchsorted(xp, t, side=side)),
+                                      lambda lo, hi: (xp[lo:hi], fp[lo:hi]))
+        assert np.array_equal(got, np.interp(x, xp, fp))
+
+
+def test_j2951_of_a_streamed_record_reads_stretches_and_gives_the_arrays_result(tmp_path,
+                                                                                monkeypatch):
+    import importlib
+
+    j2951 = importlib.import_module("edtest.metrics.j2951")
+    t, measured, trace = _trace_and_measured(12_345)
+    measured = np.nan_to_num(measured)
+    rows = np.zeros((t.size, N_CHANNELS))
+    rows[:, COL_TIME_S], rows[:, COL_MEAS_SPEED_KMH], rows[:, COL_DEMAND_SPEED_KMH] = \
+        t + 1_000.0, measured, trace
+    writer = ChannelWriter(tmp_path, [np.dtype(np.float64)] * N_CHANNELS)
+    for a in range(0, t.size, 5_000):
+        writer.append_columns([rows[a:a + 5_000, c] for c in range(N_CHANNELS)])
+    files = writer.finish()
+    for v in (1_000.0, 1_000.005, 1_050.0, 1_123.44, 999.0, 2_000.0):  # between, on, outside
+        for side in ("left", "right"):
+            assert files.searchsorted(COL_TIME_S, v, side) == \
+                np.searchsorted(rows[:, COL_TIME_S], v, side=side)
+    record = make_record(t.size, DT)
+    record.data = files
+    monkeypatch.setattr(j2951, "INTERP_POINTS", 1_000)
+    for col, values in ((COL_MEAS_SPEED_KMH, measured), (COL_DEMAND_SPEED_KMH, trace)):
+        assert np.array_equal(j2951.process_speed_of(record, col),
+                              j2951.process_speed(rows[:, COL_TIME_S], values))
+
+
+def _kinetic_reference(w: np.ndarray, inside: np.ndarray) -> float:
+    """Sum over the region's stretches of w_last^2 - w_first^2, over the whole arrays."""
+    edges = np.diff(inside.astype(np.int8), prepend=np.int8(0), append=np.int8(0))
+    first, last = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return float(np.sum(w[last] ** 2 - w[first] ** 2))
+
+
+@pytest.mark.parametrize("block_rows", [1, 2, 7, 1_000])
+def test_region_stretches_across_blocks_count_once(block_rows):
+    from edtest.metrics.efficiency import _Stretches
+
+    rng = np.random.default_rng(2)
+    w = rng.uniform(50.0, 300.0, 5_003)
+    inside = rng.random(w.size) < 0.7  # many stretches, some across every boundary
+    inside[-3:] = True  # one still open at the end
+    s = _Stretches()
+    for a in range(0, w.size, block_rows):
+        s.add(inside[a:a + block_rows], w[a:a + block_rows])
+    assert s.w2_gain() == pytest.approx(_kinetic_reference(w, inside), rel=1e-9)
+
+
+def test_region_efficiency_in_blocks_is_the_whole_arrays(monkeypatch):
+    import importlib
+
+    eff = importlib.import_module("edtest.metrics.efficiency")
+    rng = np.random.default_rng(4)
+    n = 20_000
+    speed = rng.uniform(0.0, 3_000.0, n).cumsum() % 3_000.0
+    torque = rng.uniform(-800.0, 1_200.0, n)
+    dc = torque * speed / 9.549 * rng.uniform(1.02, 1.15, n)
+    args = (0.01, (500.0, 2_500.0), (100.0, 1_000.0), 0.7)
+    whole = eff.region_in_blocks(lambda a, b: (speed[a:b], torque[a:b], dc[a:b]), n, *args)
+    monkeypatch.setattr(eff, "BLOCK_ROWS", 333)
+    blocked = eff.region_in_blocks(lambda a, b: (speed[a:b], torque[a:b], dc[a:b]), n, *args)
+    assert whole.n_samples > 1_000 and blocked.n_samples == whole.n_samples
+    assert blocked.efficiency_pct == pytest.approx(whole.efficiency_pct, rel=1e-12)
