@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 import logging
 from pathlib import Path
 from typing import Any
@@ -75,18 +76,33 @@ def _quiet_weasyprint() -> None:
             logger.setLevel(logging.ERROR)
 
 
+#: A figure in the style of the report's (see :mod:`edtest.report.svglight`): a clipped path,
+#: a text, an embedded semi-transparent PNG; for :func:`warm_up_pdf`.
+_WARM_UP_SVG = (
+    '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" '
+    'width="40pt" height="20pt" viewBox="0 0 40 20" stroke-linecap="butt">'
+    '<defs><clipPath id="c"><rect width="40" height="20"/></clipPath></defs>'
+    '<path d="M 0 0 L 40 20" clip-path="url(#c)" fill="none" stroke="#0072b2" '
+    'stroke-width="0.8"/><image width="4" height="4" xlink:href="data:image/png;base64,'
+    'iVBORw0KGgoAAAANSUhEUgAAAAIAAAACCAYAAABytg0kAAAAFElEQVR4nGNkKNrUwMDAwMDEAAUAGMQBqKtdPr8'
+    'AAAAASUVORK5CYII="/><text x="20" y="15" font-size="8.5px" font-family="\'DejaVu Sans\'" '
+    'text-anchor="middle">0.5</text></svg>')
+
+
 def warm_up_pdf() -> None:
-    """Import WeasyPrint and have it load the report's fonts (a few lines in the report's
-    style), so that :func:`render_pdf` starts at once.
+    """Import WeasyPrint and have it load the report's fonts, draw an SVG figure and write a
+    PDF (a few lines in the report's style), so that :func:`render_pdf` starts at once.
 
     The run folder calls it while the data files are still being written: the PDF waits for
-    their sizes and SHA-256 (its file table), and this part of its cost (about half a second)
-    then no longer follows them.
+    their sizes and SHA-256 (its file table), and this part of its cost (the imports of the
+    SVG, image and PDF code, the fonts; about half a second) then no longer follows them.
     """
     from weasyprint import HTML
 
     _quiet_weasyprint()
+    figure = base64.b64encode(_WARM_UP_SVG.encode("utf-8")).decode("ascii")
     HTML(string=f"<html><head><style>{stylesheet()}</style></head><body><h1>edtest</h1><p>"
                 "report <b>PASS</b> <span class=\"mono\">0123456789abcdef</span></p>"
-                "<table><tr><th>a</th><td class=\"num\">1.5</td></tr></table></body></html>"
-         ).render()
+                "<table><tr><th>a</th><td class=\"num\">1.5</td></tr></table>"
+                f"<figure><img src=\"data:image/svg+xml;base64,{figure}\"></figure>"
+                "</body></html>").write_pdf()
