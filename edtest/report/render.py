@@ -76,7 +76,7 @@ def _quiet_weasyprint() -> None:
             logger.setLevel(logging.ERROR)
 
 
-#: A figure in the style of the report's (see :mod:`edtest.report.svglight`): a clipped path,
+#: A figure in the style of the report's matplotlib SVGs: a clipped path,
 #: a text, an embedded semi-transparent PNG; for :func:`warm_up_pdf`.
 _WARM_UP_SVG = (
     '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" '
