@@ -39,13 +39,21 @@ def judge_frames(j: Judge) -> None:
         stamps = np.array([f.stamp_s for f in mine if f.stamp_s > 0] or [f.t_s for f in mine])
         gaps = np.diff(stamps) if stamps.size > 2 else np.array([math.nan])
         cycle = codec.cycle_time_s
-        mean, p99, mx = float(np.mean(gaps)), float(np.percentile(gaps, 99)), float(np.max(gaps))
+        p99, mx = float(np.percentile(gaps, 99)), float(np.max(gaps))
+        # the period is the send rate: an interval above the max-gap limit is a dropout, judged
+        # by the jitter clause (and not judged when the host itself stalled), not a slow rate
+        longest = sp.period_max_factor * cycle
+        regular = gaps[gaps <= longest]
+        mean = float(np.mean(regular)) if regular.size else math.nan
+        dropouts = int(gaps.size - regular.size)
         j.add(
             "F2",
             "period",
             codec.name,
             abs(mean - cycle) <= sp.period_mean_tol * cycle,
-            f"mean {mean * 1e3:.2f} ms over {gaps.size} intervals",
+            f"mean {mean * 1e3:.2f} ms over {regular.size} intervals"
+            + (f" ({dropouts} longer than {longest * 1e3:g} ms: the jitter clause's)" if dropouts
+               else ""),
             f"{cycle * 1e3:g} ms ± {sp.period_mean_tol * 100:g} %",
         )
         host = j.trace.host_lateness_p99_s()

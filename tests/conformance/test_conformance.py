@@ -89,3 +89,35 @@ def test_a_lab_dbc_is_tested_through_its_profile() -> None:
     for r in report.not_judged():
         assert r.title == "jitter" or (r.subject == "BSIM" and "reset at the bench" in r.measured) or (
             "the tester's own commands paused" in r.measured)
+
+
+def _judged_periods(gaps_s: list[float]) -> tuple[dict, str]:
+    """The F2 results of one feedback message whose frames came at the given intervals."""
+    import numpy as np
+
+    from edtest.bench.profile import load_profile
+    from edtest.conformance.frame_clauses import judge_frames
+    from edtest.conformance.judging import Judge
+    from edtest.conformance.sequence import SPEC
+    from edtest.conformance.tester import Frame, Trace
+
+    profile = load_profile()
+    codec = profile.feedback[0]
+    stamps = np.concatenate([[1.0], 1.0 + np.cumsum(gaps_s)])
+    trace = Trace(frames=[Frame(t, t, codec, codec.frame_id, codec.is_extended_id,
+                                codec.message.length, bytes(codec.message.length), None)
+                          for t in stamps],
+                  phases={"listen": (0.0, 2.0)}, lateness_s=[0.0005])
+    j = Judge(trace, profile, SPEC, {})
+    judge_frames(j)
+    return {(r.title, r.subject): r for r in j.results if r.clause == "F2"}, codec.name
+
+
+def test_a_dropout_is_the_jitter_clauses_and_a_slow_rate_the_periods() -> None:
+    """A 10 ms sender that was silent for 1.2 s once (the host stalled) keeps its period and
+    breaks the no-interval-above-5-T limit; a 20 ms sender breaks the period."""
+    by, name = _judged_periods([0.010] * 300 + [1.2] + [0.010] * 300)
+    assert by[("period", name)].passed and "1 longer than 50 ms" in by[("period", name)].measured
+    assert not by[("jitter", name)].passed
+    by, name = _judged_periods([0.020] * 300)
+    assert not by[("period", name)].passed and by[("period", name)].measured.startswith("mean 20.00")
