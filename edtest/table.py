@@ -198,7 +198,9 @@ class ChannelFiles:
         start, stop, _ = slice(start, stop).indices(self.n_rows)
         shape = (max(stop - start, 0), N_CHANNELS)
         wanted = range(N_CHANNELS) if channels is None else sorted(set(channels))
-        out = np.empty(shape) if channels is None else np.full(shape, np.nan)
+        # column-major: each channel is written contiguously (a row-major block took twice as
+        # long, every value a stride apart); its users index it by row and column alike
+        out = np.empty(shape, order="F") if channels is None else np.full(shape, np.nan, order="F")
         for c in wanted:
             out[:, c] = self._read(c, start, max(stop, start))
         return out
