@@ -9,7 +9,7 @@ once, so that every later pass over them is a fast, cache-friendly one.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Literal
 
 import numba
@@ -113,6 +113,17 @@ def column(record: RunRecord, col: int, columns: Columns | None = None) -> np.nd
     if columns is not None:
         return columns[col]
     return np.ascontiguousarray(record.data[:, col], dtype=np.float64)
+
+
+def halo_blocks(n: int, block_rows: int, reach: int) -> Iterator[tuple[int, int, int, int, slice]]:
+    """The blocks of a pass whose windows reach ``reach`` rows either side of each row:
+    ``(a, b, ea, eb, inner)`` per block of rows ``a..b``, to be read as ``ea..eb`` (the block and
+    ``reach`` rows around it, clipped at the record's ends, where a whole-record window is clipped
+    too); ``inner`` cuts the block's own rows out of what was read."""
+    for a in range(0, n, block_rows):
+        b = min(a + block_rows, n)
+        ea, eb = max(a - reach, 0), min(b + reach, n)
+        yield a, b, ea, eb, slice(a - ea, b - ea)
 
 
 def block_reader(record: RunRecord, cols: Sequence[int],

@@ -34,7 +34,14 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 from edtest.constants import PCT_PER_UNIT
-from edtest.metrics._arrays import BLOCK_ROWS, Columns, block_reader, runs, window_samples
+from edtest.metrics._arrays import (
+    BLOCK_ROWS,
+    Columns,
+    block_reader,
+    halo_blocks,
+    runs,
+    window_samples,
+)
 from edtest.record import RunRecord
 from edtest.signals import COL_DEMAND_SPEED_KMH, COL_MEAS_SPEED_KMH, COL_TIME_S
 
@@ -220,11 +227,8 @@ def band_in_blocks(read: BandReader, n: int, dt_s: float, band_kmh: float = BAND
     half = window_samples(window_s, dt_s) // 2  # the window reaches this many rows either side
     outside_count = 0
     found: list[tuple[np.ndarray, ...]] = []  # per block: starts, stops, times, beyond, error
-    for a in range(0, n, block_rows):
-        b = min(a + block_rows, n)
-        ea, eb = max(a - half, 0), min(b + half, n)
+    for a, _, ea, eb, inner in halo_blocks(n, block_rows, half):
         t, measured, trace_ext = read(ea, eb)
-        inner = slice(a - ea, b - ea)
         t, measured, trace = t[inner], measured[inner], trace_ext[inner]
         # unclipped lower edge: the same judgement for speeds >= 0, noise below 0 is not an
         # excursion

@@ -36,7 +36,7 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
 from edtest.constants import MS_PER_S, PCT_PER_UNIT
-from edtest.metrics._arrays import BLOCK_ROWS, Columns, block_reader, window_samples
+from edtest.metrics._arrays import BLOCK_ROWS, Columns, block_reader, halo_blocks, window_samples
 from edtest.record import RunRecord
 from edtest.signals import COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM
 
@@ -237,11 +237,8 @@ def fluctuation_in_blocks(read: Callable[[int, int], tuple[np.ndarray, np.ndarra
     reach = max(half, wide // 2)
     block_rows = block_rows or BLOCK_ROWS
     count, sum_sq, top, bottom = 0, 0.0, -math.inf, math.inf
-    for a in range(0, n, block_rows):
-        b = min(a + block_rows, n)
-        ea, eb = max(a - reach, 0), min(b + reach, n)
+    for a, _, ea, eb, inner in halo_blocks(n, block_rows, reach):
         cmd, meas = read(ea, eb)
-        inner = slice(a - ea, b - ea)
         mean = uniform_filter1d(meas, size=size, mode="nearest")[inner]
         span = maximum_filter1d(cmd, size=wide, mode="nearest")[inner]
         span -= minimum_filter1d(cmd, size=wide, mode="nearest")[inner]
