@@ -227,10 +227,7 @@ class RunPlots(RunView):
             self.speed_zoom, self.torque, self.battery, self.temperatures,
         ]
         makers += more_figures(self)
-        specs = []
         with ps.style():
-            for make in makers:
-                specs.append(make())
-                gc.collect()  # a figure is a reference cycle (figure <-> canvas, axes): its
-                # arrays go now, not at some later full collection, so figures do not pile up
+            specs = [m() for m in makers]
+        gc.collect()  # each figure is a reference cycle (figure <-> canvas, axes): freed here
         return [s for s in specs if s is not None]

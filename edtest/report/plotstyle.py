@@ -123,8 +123,9 @@ def save_svg(fig: Figure, path: Path) -> Path:
         fig.savefig(tmp, format="svg", metadata={"Date": None, "Creator": "edtest report"})
     if CHECK_LAYOUT:
         LAYOUT_PROBLEMS[path.name] = layout_problems(fig)
-    # No fig.clear(): it clears every axes (builds their ticks anew) only to drop them; a figure
-    # of the object API is in no registry and goes with its last reference.
+    # No fig.clear(): it clears every axes (builds their ticks anew) only to drop them. A figure
+    # of the object API is in no registry, but it is a reference cycle (figure <-> canvas, axes):
+    # the garbage collector frees it (RunPlots.all collects once after the run's figures).
     return path
 
 
