@@ -11,6 +11,13 @@ kernel's own file for changes, not the plant and control modules it inlines, so 
 sources (:func:`kernel_sources`: this module and the ``edtest`` modules it imports, transitively)
 is kept beside the cache and a changed source flushes it (``_guard_cache``).
 
+When the cache does not hold the kernel yet (the first run after an install or a change of its
+sources), it is compiled in a child process (``python -m edtest.bench.compile_child``) that
+writes the cache, and this process loads it from there: numba's compiler keeps about 60 MB
+alive in the process that compiled (measured on the main job: the run's peak 574 -> 516 MB),
+which the run then carried to its end. A marker beside the cache (``_compiled_marker``) says
+which argument types a child compiled; if the child cannot run, the kernel is compiled here.
+
 Speed: the kernel and the compiled plant tick are compiled without numba's reference counting
 (``JIT_OPTIONS``: ``_nrt=False``). The loop allocates nothing (every array comes from the caller,
 who holds it for the call), so reference counting is pure overhead, and it was most of the
@@ -24,6 +31,10 @@ from __future__ import annotations
 
 import ast
 import hashlib
+import logging
+import pickle
+import subprocess
+import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -143,25 +154,118 @@ def _guard_cache(kernel: Callable) -> None:
     try:
         if not stamp.is_file() or stamp.read_text().strip() != current:
             cache.flush()
+            for marker in stamp.parent.glob(f"edtest_{name}.*.compiled"):
+                marker.unlink()
             stamp.parent.mkdir(parents=True, exist_ok=True)
             stamp.write_text(current)
     except OSError:  # a read-only install: numba then falls back to its own cache dir
         pass
 
 
+def _compiled_marker(kernel: Callable, types: tuple[Any, ...]) -> Path | None:
+    """The file that says the disk cache holds ``kernel`` for argument ``types`` (for the
+    current sources and numba), or None when the cache has no folder of its own."""
+    path = getattr(getattr(kernel, "_cache", None), "cache_path", None)
+    if not path:
+        return None
+    name = getattr(getattr(kernel, "py_func", None), "__name__", "kernel")
+    key = f"{numba.__version__}\0{sys.version}\0{_sources_hash()}\0{types}".encode()
+    return Path(path) / f"edtest_{name}.{hashlib.sha256(key).hexdigest()[:16]}.compiled"
+
+
 #: numba options of the kernel and the plant tick (see the module docstring: no NRT).
 JIT_OPTIONS: dict[str, Any] = {"cache": True, "error_model": "numpy", "_nrt": False}
 
-_KERNEL: Callable | None = None
+#: Position of the record rows (``out``) among the kernel's arguments.
+_OUT_ARG = 6
+#: Longest wait for a child compiling the kernel, s (it takes about 10 s on this machine).
+CHILD_COMPILE_TIMEOUT_S = 600.0
+
+_log = logging.getLogger(__name__)
+
+
+def compile_kernel(types: tuple[Any, ...], *, in_child: bool = True) -> Callable:
+    """The block loop compiled for argument ``types`` only (or loaded from the disk cache).
+
+    Parameters
+    ----------
+    types
+        numba types of the kernel's arguments.
+    in_child
+        True: when the cache does not hold this compilation yet, compile it in a child process
+        first (see the module docstring), then load it here.
+    """
+    kernel: Any = build_kernel(numba.njit(**JIT_OPTIONS))  # a numba Dispatcher
+    _guard_cache(kernel)
+    marker = _compiled_marker(kernel, types)
+    if in_child and marker is not None and not marker.is_file():
+        _compile_in_child(types)
+    kernel.compile(types)
+    kernel.disable_compile()  # C, F and strided rows all take this one compilation
+    if marker is not None:
+        try:
+            marker.touch()
+        except OSError:
+            pass
+    return kernel
+
+
+def _compile_in_child(types: tuple[Any, ...]) -> bool:
+    """Compile the kernel for ``types`` into the disk cache in a child process; False (logged)
+    when the child could not (the caller then compiles in this process)."""
+    _log.info("compiling the simulated bench's kernel once, in a child process")
+    try:
+        done = subprocess.run([sys.executable, "-m", "edtest.bench.compile_child"],
+                              input=pickle.dumps(types), capture_output=True,
+                              timeout=CHILD_COMPILE_TIMEOUT_S, check=False)
+    except (OSError, subprocess.SubprocessError) as error:
+        _log.warning("the kernel is compiled in this process: the child failed (%s)", error)
+        return False
+    if done.returncode != 0:
+        tail = done.stderr.decode(errors="replace").strip().splitlines()[-1:] or [""]
+        _log.warning("the kernel is compiled in this process: the child exited %d (%s)",
+                     done.returncode, tail[0])
+        return False
+    return True
+
+
+class _AnyLayoutKernel:
+    """The compiled block loop, one compilation whatever the layout of the record rows.
+
+    numba compiles a function once per set of argument types, and an array's type includes its
+    layout: the rows of a phase (C order), a whole chunk of the streamed buffer (column-major,
+    F) and the shorter last chunk of a cycle (a strided view, A) compiled the whole loop three
+    times on the first run after an install. Here the rows are typed as any layout ('A',
+    strided access, which a row of a column-major buffer needs anyway; the kernel's speed is
+    the same): one compilation for each set of the other arguments' types takes them all.
+    """
+
+    def __init__(self) -> None:
+        self._by_types: dict[tuple[Any, ...], Callable] = {}
+
+    def __call__(self, *args: Any) -> tuple[int, int]:
+        types = [numba.typeof(a) for a in args]
+        types[_OUT_ARG] = types[_OUT_ARG].copy(layout="A")
+        key = tuple(types)
+        kernel = self._by_types.get(key)
+        if kernel is None:
+            kernel = self._by_types[key] = compile_kernel(key)
+        return kernel(*args)
+
+    def dispatchers(self) -> list[Any]:
+        """The numba dispatchers compiled so far, one per set of argument types."""
+        return list(self._by_types.values())
+
+
+_KERNEL: _AnyLayoutKernel | None = None
 
 
 def compiled_kernel() -> Callable:
-    """The compiled block loop (compiled, or loaded from the cache, on first call)."""
+    """The compiled block loop (compiled, or loaded from the cache, on first call;
+    :class:`_AnyLayoutKernel`)."""
     global _KERNEL
     if _KERNEL is None:
-        kernel = build_kernel(numba.njit(**JIT_OPTIONS))
-        _guard_cache(kernel)
-        _KERNEL = kernel
+        _KERNEL = _AnyLayoutKernel()
     return _KERNEL
 
 
