@@ -7,10 +7,13 @@ on one CCBC cycle:
    first 300 s without preview, least-squares delay fit, with its uncertainty);
 2. drive one cycle with controller ``none``;
 3. drive one cycle with ``preview`` at the identified latencies, and at estimates 30 % below and
-   30 % above them (a lab whose estimate is that far off).
+   30 % above them (a lab whose estimate is that far off);
+4. drive one cycle with the speed command advanced by its identified latency and the torque
+   command not advanced (torque latency 0), to show what the torque lead costs the speed.
 
 The tracking error is the RMS of the measured vehicle speed minus the cycle trace at the same
-instant, km/h, over the whole cycle. For comparison the same is done on the ideal plant
+instant, km/h, over the whole cycle; the torque tracking error the RMS of the measured torque
+minus the torque demand at the same instant, N*m (the torque lead is for it). For comparison the same is done on the ideal plant
 (``plant.model: ideal``) in the same run. Each run starts on a fresh bench. The last line is one
 JSON object.
 
@@ -42,12 +45,25 @@ def speed_rms_kmh(record: RunRecord) -> float:
     return float(np.sqrt(np.mean(err * err)))
 
 
-def one_cycle(base: TestSetup, mode: str, speed_latency_s: float, torque_latency_s: float) -> float:
+def torque_rms_nm(record: RunRecord) -> float:
+    """RMS of the measured torque minus the torque demand, N*m."""
+    err = record["meas_torque_nm"] - record["demand_torque_nm"]
+    return float(np.sqrt(np.mean(err * err)))
+
+
+def cycle_record(base: TestSetup, mode: str, speed_latency_s: float,
+                 torque_latency_s: float) -> RunRecord:
+    """One CCBC cycle with controller ``mode`` at the given latency estimates, fresh bench."""
     control = replace(base.control, mode=mode, latency="given", speed_latency_s=speed_latency_s,
                       torque_latency_s=torque_latency_s)
     setup = replace(base, control=control, termination=Termination(max_cycles=1), torque_step=None)
     with SimBench(setup) as bench:
-        return speed_rms_kmh(run_test(setup, bench))
+        return run_test(setup, bench)
+
+
+def one_cycle(base: TestSetup, mode: str, speed_latency_s: float, torque_latency_s: float) -> float:
+    """Speed tracking RMS of :func:`cycle_record`, km/h."""
+    return speed_rms_kmh(cycle_record(base, mode, speed_latency_s, torque_latency_s))
 
 
 def figures(base: TestSetup) -> dict[str, float]:
@@ -55,8 +71,11 @@ def figures(base: TestSetup) -> dict[str, float]:
         ident, stop, _ = identify_latency(base, bench)
     assert ident is not None, stop
     ls, lt = ident.speed.latency_s, ident.torque.latency_s
-    rms_none = one_cycle(base, "none", ls, lt)
-    rms_id = one_cycle(base, "preview", ls, lt)
+    none, identified = cycle_record(base, "none", ls, lt), cycle_record(base, "preview", ls, lt)
+    rms_none, rms_id = speed_rms_kmh(none), speed_rms_kmh(identified)
+    tq_none, tq_id = torque_rms_nm(none), torque_rms_nm(identified)
+    del none, identified
+    rms_no_torque_lead = one_cycle(base, "preview", ls, 0.0)
     rms_short = one_cycle(base, "preview", 0.7 * ls, 0.7 * lt)
     rms_long = one_cycle(base, "preview", 1.3 * ls, 1.3 * lt)
 
@@ -71,6 +90,10 @@ def figures(base: TestSetup) -> dict[str, float]:
     print(f"    preview, identified latency    {rms_id:.4f}  ({red(rms_id):.1f} % less)")
     print(f"    preview, estimate -30 %        {rms_short:.4f}  ({red(rms_short):.1f} % less)")
     print(f"    preview, estimate +30 %        {rms_long:.4f}  ({red(rms_long):.1f} % less)")
+    print(f"    preview, torque not advanced   {rms_no_torque_lead:.4f}  "
+          f"({red(rms_no_torque_lead):.1f} % less)")
+    print(f"  torque tracking RMS (N*m): none {tq_none:.2f}, preview {tq_id:.2f} "
+          f"({100.0 * (1.0 - tq_id / tq_none):.1f} % less)")
     return {
         "rms_none_kmh": rms_none,
         "rms_preview_identified_kmh": rms_id,
@@ -79,6 +102,11 @@ def figures(base: TestSetup) -> dict[str, float]:
         "reduction_identified_pct": red(rms_id),
         "reduction_minus30_pct": red(rms_short),
         "reduction_plus30_pct": red(rms_long),
+        "rms_preview_no_torque_lead_kmh": rms_no_torque_lead,
+        "reduction_no_torque_lead_pct": red(rms_no_torque_lead),
+        "torque_rms_none_nm": tq_none,
+        "torque_rms_preview_identified_nm": tq_id,
+        "torque_reduction_identified_pct": 100.0 * (1.0 - tq_id / tq_none),
         "identified_speed_latency_s": ls,
         "identified_torque_latency_s": lt,
         "identified_speed_latency_uncertainty_s": ident.speed.uncertainty_s,
