@@ -8,14 +8,16 @@ on one CCBC cycle:
 2. drive one cycle with controller ``none``;
 3. drive one cycle with ``preview`` at the identified latencies, and at estimates 30 % below and
    30 % above them (a lab whose estimate is that far off);
-4. drive one cycle with the speed command advanced by its identified latency and the torque
+4. drive one cycle with the speed latency 10 % below and 10 % above the identified one (the torque
+   latency as identified): is the identified one where the speed error is least?
+5. drive one cycle with the speed command advanced by its identified latency and the torque
    command not advanced (torque latency 0), to show what the torque lead costs the speed.
 
 The tracking error is the RMS of the measured vehicle speed minus the cycle trace at the same
 instant, km/h, over the whole cycle; the torque tracking error the RMS of the measured torque
-minus the torque demand at the same instant, N*m (the torque lead is for it). For comparison the same is done on the ideal plant
-(``plant.model: ideal``) in the same run. Each run starts on a fresh bench. The last line is one
-JSON object.
+minus the torque demand at the same instant, N*m (the torque lead is for it). For comparison
+the same is done on the ideal plant (``plant.model: ideal``) in the same run. Each run starts
+on a fresh bench. The last line is one JSON object.
 
     python benchmarks/preview.py
 """
@@ -76,6 +78,8 @@ def figures(base: TestSetup) -> dict[str, float]:
     tq_none, tq_id = torque_rms_nm(none), torque_rms_nm(identified)
     del none, identified
     rms_no_torque_lead = one_cycle(base, "preview", ls, 0.0)
+    rms_speed_short = one_cycle(base, "preview", 0.9 * ls, lt)
+    rms_speed_long = one_cycle(base, "preview", 1.1 * ls, lt)
     rms_short = one_cycle(base, "preview", 0.7 * ls, 0.7 * lt)
     rms_long = one_cycle(base, "preview", 1.3 * ls, 1.3 * lt)
 
@@ -90,6 +94,8 @@ def figures(base: TestSetup) -> dict[str, float]:
     print(f"    preview, identified latency    {rms_id:.4f}  ({red(rms_id):.1f} % less)")
     print(f"    preview, estimate -30 %        {rms_short:.4f}  ({red(rms_short):.1f} % less)")
     print(f"    preview, estimate +30 %        {rms_long:.4f}  ({red(rms_long):.1f} % less)")
+    print(f"    preview, speed latency -10 %   {rms_speed_short:.4f}  ({red(rms_speed_short):.1f} % less)")
+    print(f"    preview, speed latency +10 %   {rms_speed_long:.4f}  ({red(rms_speed_long):.1f} % less)")
     print(f"    preview, torque not advanced   {rms_no_torque_lead:.4f}  "
           f"({red(rms_no_torque_lead):.1f} % less)")
     print(f"  torque tracking RMS (N*m): none {tq_none:.2f}, preview {tq_id:.2f} "
@@ -102,6 +108,8 @@ def figures(base: TestSetup) -> dict[str, float]:
         "reduction_identified_pct": red(rms_id),
         "reduction_minus30_pct": red(rms_short),
         "reduction_plus30_pct": red(rms_long),
+        "reduction_speed_minus10_pct": red(rms_speed_short),
+        "reduction_speed_plus10_pct": red(rms_speed_long),
         "rms_preview_no_torque_lead_kmh": rms_no_torque_lead,
         "reduction_no_torque_lead_pct": red(rms_no_torque_lead),
         "torque_rms_none_nm": tq_none,
