@@ -28,6 +28,8 @@ from edtest.sweep.worker import STATUS_ERROR, run_variant
 SCHEDULER_ENV = "EDTEST_SCHEDULER"
 #: Attempts per variant on a LocalCluster before a crashing one is recorded as failed.
 LOCAL_ALLOWED_FAILURES = 1
+#: How long a scheduler given by address may take to answer before the sweep is refused, s.
+SCHEDULER_TIMEOUT_S = 10.0
 
 Task = tuple[Any, str]  # (the variant's plan, its key)
 
@@ -79,7 +81,7 @@ class DaskExecutor:
         self.cluster = None
         if scheduler:
             try:
-                self.client = Client(scheduler, timeout="10s")
+                self.client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S:g}s")
             except (OSError, TimeoutError, ValueError) as error:
                 raise InputError(f"cannot reach the Dask scheduler {scheduler!r}: {error}",
                                  field="--scheduler") from None

@@ -8,7 +8,7 @@ from sweep_synth import GRID_2X2, QUICK_PLAN, SHIPPED_SWEEP, write_sweep
 
 from edtest.cli import main
 from edtest.errors import PlanError
-from edtest.sweep import build_variants, load_sweep
+from edtest.sweep import build_variants, execute, load_sweep
 from edtest.sweep.variants import design_points
 
 
@@ -160,6 +160,7 @@ def test_variant_key_follows_the_plan_and_its_files(tmp_path):
 @pytest.mark.slow
 def test_unreachable_scheduler_from_the_environment_is_one_line(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("EDTEST_SCHEDULER", "tcp://127.0.0.1:9")  # the discard port: nobody there
+    monkeypatch.setattr(execute, "SCHEDULER_TIMEOUT_S", 1.0)  # refused at once; dask retries
     path = write_sweep(tmp_path, "parameters:\n  vehicle.payload_kg: [0]\n")
     code = main(["sweep", str(path), "--report-dir", str(tmp_path / "out")])
     err = capsys.readouterr().err.strip()
