@@ -79,9 +79,8 @@ def scheduler_address():
             client.wait_for_workers(1, timeout=120)
         yield address
     finally:
-        for proc in (worker, sched):
+        for proc in (worker, sched):  # the worker first: without its scheduler it waits to reconnect
             proc.terminate()
-        for proc in (worker, sched):
             try:
                 proc.wait(timeout=30)
             except subprocess.TimeoutExpired:
