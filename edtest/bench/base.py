@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from edtest.signals import DBC_STEP
+
 if TYPE_CHECKING:
     from edtest.control.system import ControlSystem
 
@@ -29,6 +31,11 @@ class BenchIdentity:
     kind: str  # "sim", "virtual", "socketcan:can0", ...
     description: str
     details: dict[str, str] = field(default_factory=dict)
+    #: The finest step (edtest's units) of the quantities the bench reports and is commanded
+    #: in (rpm, N*m, V, A, degC): the run folder's storage grid follows it
+    #: (:func:`edtest.signals.storage_quanta`). A simulated bench reports as its CAN twin, the
+    #: shipped DBC, does.
+    signal_step: float = DBC_STEP
 
 
 class Bench(ABC):

@@ -236,7 +236,7 @@ def _can_bench(interface: str, channel: str, setup: TestSetup, request: BenchReq
     rt = True if request.realtime is None else request.realtime
     identity = BenchIdentity(f"{interface}:{channel}", f"CAN bench on python-can {interface} channel {channel}",
                              {**_details(prof), "interface": interface, "channel": channel,
-                              "bitrate": str(prof.bitrate)})
+                              "bitrate": str(prof.bitrate)}, signal_step=prof.recorded_step())
     safe_name = channel.replace("/", "_").replace(":", "_")
     return CanBench(bus, setup, prof, identity=identity, realtime=rt,
                     log_path=log_root / f"can_{interface}_{safe_name}_{_stamp()}.{prof.log_format}")
@@ -265,7 +265,8 @@ def open_virtual_bench(
     bus = open_bus(f"virtual:{channel}")
     how = "real time" if realtime else "lock-step, as fast as the frames go"
     identity = BenchIdentity("virtual", f"CAN bench emulator on python-can's virtual interface ({how})",
-                             {**_details(prof), "interface": "virtual", "channel": channel})
+                             {**_details(prof), "interface": "virtual", "channel": channel},
+                             signal_step=prof.recorded_step())
     bench = CanBench(bus, setup, prof, identity=identity, realtime=realtime,
                      log_path=_log_root(log_dir) / f"can_virtual_{_stamp()}.{prof.log_format}",
                      peer=None if realtime else emulator.step_lockstep)

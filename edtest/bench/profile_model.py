@@ -11,6 +11,13 @@ from pathlib import Path
 from typing import Literal
 
 from edtest.bench.codec import MessageCodec
+from edtest.signals import DBC_STEP
+
+#: The logical signals whose values are recorded (as the channel of the same name, or the battery
+#: model's voltage for the set-point): their DBC steps set the run folder's storage grid.
+RECORDED_LOGICALS = ("cmd_speed_rpm", "cmd_torque_nm", "cmd_bat_voltage_v", "meas_speed_rpm",
+                     "meas_torque_nm", "dc_voltage_v", "dc_current_a", "winding_temp_c",
+                     "inverter_temp_c")
 
 
 @dataclass(frozen=True)
@@ -64,6 +71,14 @@ class BenchProfile:
     #: Accuracy bounds of the bench's measuring chain (a characterisation's ``instruments`` keys,
     #: e.g. ``torque_pct_of_full_scale``); they replace the plan's values key by key.
     instruments: dict[str, float] = field(default_factory=dict)
+
+    def recorded_step(self) -> float:
+        """The finest step, in edtest's units, of the recorded quantities' DBC signals
+        (:data:`RECORDED_LOGICALS`: |profile factor x DBC scale|)."""
+        steps = [abs(m.factor * codec.message.get_signal_by_name(m.signal).scale)
+                 for codec in self.commands + self.feedback for m in codec.maps
+                 if m.logical in RECORDED_LOGICALS]
+        return min((s for s in steps if s > 0.0), default=DBC_STEP)
 
     def message_for(self, logical: str) -> MessageCodec:
         """The codec of the message carrying ``logical``."""

@@ -11,10 +11,12 @@
 Counters and bit fields (``cycle_index``, ``status_bits``) are stored as unsigned integers when
 every value is a whole number in range. Both files keep the time base in float64 and store every
 other channel as float32 (24-bit mantissa: relative resolution 6e-8, 1e-7 % SOC), rounded to
-the channel's storage grid (2**-7 rpm, N*m, V, A, degC: under a tenth of the DBC's 0.1 step;
-2**-12 km/h; 1 W; :mod:`edtest.signals`): half the disk and half the write time of float64,
-and the grid halves it again, since the noise bits below it are gone (about 5 M samples x
-20 channels for a depletion run). A run with ``--full-precision`` stores every channel in
+the run's storage grid (the record's meta ``storage_grid``; for the shipped DBC and the
+simulated benches 2**-4 rpm, N*m, V, A, degC: below the DBC's 0.1 step, so every value read
+from CAN comes back by rounding to it; 2**-10 km/h; 1 W; :mod:`edtest.signals`): half the disk
+and half the write time of float64, and the grid halves it again, since the noise bits below it
+are gone (about 5 M samples x 20 channels for a depletion run). Each Parquet field's metadata
+names its grid (``quantum``). A run with ``--full-precision`` stores every channel in
 float64, bit for bit (:func:`stored_dtypes`).
 
 Both files are written in row chunks (:data:`CHUNK_ROWS`, :data:`MDF4_CHUNK_ROWS`), each
@@ -35,7 +37,7 @@ from edtest.fsutil import atomic_path
 from edtest.record import RunRecord
 from edtest.report.identity import parse_utc
 from edtest.run.stream import stored, stream_dtypes
-from edtest.signals import CHANNELS, COL_TIME_S
+from edtest.signals import CHANNELS, COL_TIME_S, grid_meta, quanta_of
 from edtest.table import ChannelFiles
 
 #: Channels stored as unsigned integers when their values allow it.
@@ -86,18 +88,26 @@ def stored_dtypes(record: RunRecord) -> list[np.dtype]:
             for i, dt in enumerate(channel_dtypes(record, np.float64))]
 
 
+def recording_entry(record: RunRecord) -> dict[str, Any]:
+    """summary.json's ``recording``: the storage types of the data files and the grid of their
+    float32 channels (name -> quantum in the channel's unit; empty at full precision)."""
+    full = bool(record.meta.get("full_precision", False))
+    return {"full_precision": full, "storage_grid": {} if full else grid_meta(quanta_of(record.meta))}
+
+
 def column_chunks(record: RunRecord, dtypes: list[np.dtype],
                   rows: int) -> Iterator[list[np.ndarray]]:
     """The record in chunks of ``rows`` rows, each as a list of contiguous per-channel arrays
     in their storage types ``dtypes``."""
     n, data = record.n_steps, record.data
+    quanta = quanta_of(record.meta)  # the grid the run recorded with
     for start in range(0, max(n, 1), rows):
         if isinstance(data, ChannelFiles):  # a streamed run: each channel read in its own type
             yield [data.raw(i, start, start + rows).astype(dt, copy=False)
                    for i, dt in enumerate(dtypes)]
             continue
         block = data[start:start + rows].T  # (channels, rows) view
-        yield [stored(block[i], i, dt) for i, dt in enumerate(dtypes)]
+        yield [stored(block[i], i, dt, quanta) for i, dt in enumerate(dtypes)]
 
 
 def _mdf_header(mdf: Any, record: RunRecord, ident: dict[str, Any]) -> None:
@@ -180,9 +190,11 @@ def write_parquet(record: RunRecord, path: Path, *, identity: dict[str, Any] | N
     import pyarrow.parquet as pq
 
     dtypes = stored_dtypes(record)
+    quanta = quanta_of(record.meta)
     fields = [pa.field(ch.name, pa.from_numpy_dtype(dt), nullable=False,
-                       metadata={"unit": ch.unit, "description": ch.description})
-              for ch, dt in zip(CHANNELS, dtypes, strict=False)]
+                       metadata={"unit": ch.unit, "description": ch.description,
+                                 **({"quantum": repr(q)} if q and dt == np.float32 else {})})
+              for ch, dt, q in zip(CHANNELS, dtypes, quanta, strict=False)]
     meta = {
         "edtest.units": json.dumps({ch.name: ch.unit for ch in CHANNELS}),
         "edtest.dt_s": repr(float(record.dt_s)),

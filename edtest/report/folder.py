@@ -35,7 +35,7 @@ from edtest.metrics import Metric
 from edtest.record import RunRecord
 from edtest.report import identity as idn
 from edtest.report.context import run_context
-from edtest.report.datafiles import write_mdf4, write_parquet
+from edtest.report.datafiles import recording_entry, write_mdf4, write_parquet
 from edtest.report.figures import RunPlots
 from edtest.report.formatting import safe_filename
 from edtest.report.interactive import interactive_figures, plotly_js
@@ -217,7 +217,7 @@ def write_run_folder(
             files=_final_files(folder, files),
             extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures],
                               "timing_s": clock.laps},
-                   "safety": safety_record(record)},
+                   "safety": safety_record(record), "recording": recording_entry(record)},
         )
         write_summary(summary, folder / "summary.json")
     return folder

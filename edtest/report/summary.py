@@ -7,7 +7,9 @@ Layout (schema ``edtest.summary/1``)::
      "checks": [{"name", "type", "passed", "measured", "limit", "unit", "message", "details"}],
      "metrics": {key: {"value", "unit", "description"}},
      "road_test": [Table 2 rows], "setup": {TestSetup as nested dict},
-     "timing": {...}, "can_log": {...} | null, "files": [{"name", "bytes", "sha256"}]}
+     "timing": {...}, "can_log": {...} | null, "files": [{"name", "bytes", "sha256"}],
+     "report": {...}, "safety": {...},
+     "recording": {"full_precision", "storage_grid": {channel: quantum}}}
 
 NaN and infinities become ``null`` (JSON has no NaN); numpy scalars and arrays become numbers and
 lists; enums their name; paths strings.

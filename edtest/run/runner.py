@@ -42,7 +42,15 @@ from edtest.run.identify import identify_latency, with_identified
 from edtest.run.loop import Progress, Recording, StreamedRecording, drive_cycles, initial_recording
 from edtest.run.recorder import ResumePoint, StreamSink
 from edtest.run.stream import RunStream, close_stream, unpack_recording
-from edtest.signals import COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM, COL_TIME_S, N_CHANNELS
+from edtest.signals import (
+    COL_CMD_TORQUE_NM,
+    COL_MEAS_TORQUE_NM,
+    COL_TIME_S,
+    DBC_STEP,
+    N_CHANNELS,
+    grid_meta,
+    storage_quanta,
+)
 from edtest.vectors import MEAS_TORQUE_NM
 from edtest.vehicle import compute_demand, vehicle_speed_kmh
 
@@ -184,7 +192,11 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
         "controller": setup.control.mode,
         "regen_rule": demand.regen_rule,
     }
+    quanta = storage_quanta(getattr(identity, "signal_step", DBC_STEP))
+    record_meta["storage_grid"] = grid_meta(quanta)  # the data files' grid, name -> quantum
     record_meta.update(meta or {})
+    if stream is not None:
+        stream.quanta = quanta
     if stream is not None and resume is None:
         stream.note({"kind": "meta", "meta": record_meta})
     stop_early: StopReason | None = None

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from edtest.run import journal as jr
-from edtest.signals import CHANNELS, N_CHANNELS
+from edtest.signals import CHANNELS, N_CHANNELS, QUANTA
 from edtest.table import ChannelFiles, ChannelWriter
 
 #: Default flush and fsync interval, s of bench time.
@@ -74,14 +74,16 @@ def stream_dtypes(full_precision: bool = False) -> list[np.dtype]:
             else np.dtype(np.float32) for ch in CHANNELS]
 
 
-def stored(values: np.ndarray, col: int, dtype: np.dtype) -> np.ndarray:
+def stored(values: np.ndarray, col: int, dtype: np.dtype,
+           quanta: tuple[float, ...] = QUANTA) -> np.ndarray:
     """Channel ``col``'s values as a run folder stores them, contiguous, in ``dtype``.
 
-    In float32 a channel with a storage grid (:attr:`edtest.signals.Channel.quantum`, a power of
-    two) is rounded to the nearest multiple of it first (exact: scaling by a power of two loses
-    nothing; NaN stays NaN); in float64 (full precision) every value is kept as it is.
+    In float32 a channel with a storage grid (``quanta[col]``, a power of two; the run's
+    :func:`edtest.signals.storage_quanta`) is rounded to the nearest multiple of it first
+    (exact: scaling by a power of two loses nothing; NaN stays NaN); in float64 (full
+    precision) every value is kept as it is.
     """
-    q = CHANNELS[col].quantum
+    q = quanta[col]
     if q and dtype == np.float32:
         scaled = np.asarray(values, dtype=np.float64) * (1.0 / q)
         return (np.round(scaled, out=scaled) * q).astype(np.float32)
@@ -123,6 +125,9 @@ class RunStream:
         self.dt_s = dt_s
         self.flush_s = flush_s
         self.dtypes = stream_dtypes(full_precision)
+        #: Storage grid per channel (:func:`stored`); the runner sets the bench's before the
+        #: first rows (:func:`edtest.signals.storage_quanta`).
+        self.quanta: tuple[float, ...] = QUANTA
         self.index = len(list(self.folder.glob(SEGMENT_GLOB)))
         self.path = segment_path(self.folder, self.index)
         self.rows_written = first_row  # rows on disk (all segments), as the worker counts them
@@ -179,7 +184,7 @@ class RunStream:
                             self._pending_bytes -= item.nbytes
                             self._pending.notify_all()
                     if kind == "rows" and self.error is None:
-                        arrays = [pa.array(stored(item[:, i], i, dt))
+                        arrays = [pa.array(stored(item[:, i], i, dt, self.quanta))
                                   for i, dt in enumerate(self.dtypes)]
                         writer.write_batch(pa.record_batch(arrays, schema=schema))
                         self.rows_written += len(item)

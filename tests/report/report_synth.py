@@ -152,9 +152,9 @@ def assert_as_stored(got: np.ndarray, ran: np.ndarray, name: str) -> None:
     """``got`` (read from a data file) is channel ``name`` of ``ran`` as a run folder stores it
     in float32: on the channel's storage grid within half a step (edtest.signals), or, without
     a grid, equal to float32's 24-bit mantissa."""
-    from edtest.signals import CHANNELS, CHANNEL_INDEX
+    from edtest.signals import CHANNEL_INDEX, QUANTA
 
-    q = CHANNELS[CHANNEL_INDEX[name]].quantum
+    q = QUANTA[CHANNEL_INDEX[name]]
     assert got.dtype == np.float32, name
     if not q:
         np.testing.assert_allclose(got, ran, rtol=6e-8, atol=1e-30, err_msg=name)

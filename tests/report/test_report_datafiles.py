@@ -78,6 +78,8 @@ def test_parquet_columns_and_units(record, tmp_path: Path) -> None:
     field = schema.field("dc_voltage_v")
     assert field.metadata[b"unit"] == b"V"
     assert field.metadata[b"description"].startswith(b"measured DC-link voltage")
+    assert field.metadata[b"quantum"] == b"0.0625"  # its storage grid, V
+    assert b"quantum" not in schema.field("soc").metadata  # stored unrounded
     assert json.loads(schema.metadata[b"edtest.identity"]) == {"plan_name": "p"}
     for i, ch in enumerate(CHANNELS):
         col = table.column(ch.name).to_numpy()

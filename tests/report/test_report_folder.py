@@ -53,6 +53,10 @@ def test_summary_is_complete(hostile_folder: Path) -> None:
     assert checks["speed_band"]["verdict"] == "FAIL"
     assert doc["stop"]["code"] == "MAX_CYCLES"
     assert doc["stop"]["aborted"] is False
+    # the data files' storage: float32 on the shipped DBC's grid (a record that does not say)
+    assert doc["recording"]["full_precision"] is False
+    assert doc["recording"]["storage_grid"]["meas_speed_rpm"] == 0.0625
+    assert "soc" not in doc["recording"]["storage_grid"]
     assert doc["identity"]["title"] == "<script>alert(1)</script>"
     assert doc["identity"]["cycle_name"] == "CCBC"
     # the set-up as a nested dict, SI values as the run used them

@@ -14,7 +14,7 @@ from edtest.record import StopCode
 from edtest.run.loop import StreamedRecording
 from edtest.run.runner import run_test
 from edtest.run.stream import RunStream, stored
-from edtest.signals import CHANNEL_INDEX, CHANNELS, COL_TIME_S, N_CHANNELS
+from edtest.signals import CHANNEL_INDEX, CHANNELS, COL_TIME_S, N_CHANNELS, QUANTA, quanta_of
 from edtest.table import ChannelFiles
 
 
@@ -63,27 +63,29 @@ def test_the_streamed_record_is_the_run_in_its_storage_types(both) -> None:
     assert streamed.n_steps == memory.n_steps > 100_000
     ran, kept = np.asarray(memory.data), np.asarray(streamed.data)
     assert np.array_equal(kept[:, COL_TIME_S], ran[:, COL_TIME_S])  # the time base in float64
-    for i, ch in enumerate(CHANNELS):
+    quanta = quanta_of(streamed.meta)
+    assert quanta == QUANTA  # the simulated bench reports as the shipped DBC does
+    for i, (ch, q) in enumerate(zip(CHANNELS, quanta, strict=True)):
         if i == COL_TIME_S:
             continue
-        if not ch.quantum:  # float32 as it is
+        if not q:  # float32 as it is
             assert np.array_equal(kept[:, i], ran[:, i].astype(np.float32)), ch.name
             continue
         # On the channel's grid, within half a step of what ran (plus float32's rounding).
-        steps = kept[:, i] / ch.quantum
+        steps = kept[:, i] / q
         assert np.array_equal(steps, np.round(steps)), ch.name
         err = np.abs(kept[:, i] - ran[:, i])
-        assert err.max() <= ch.quantum / 2 + 6e-8 * np.abs(ran[:, i]).max(), ch.name
+        assert err.max() <= q / 2 + 6e-8 * np.abs(ran[:, i]).max(), ch.name
 
 
 def test_the_storage_grid_keeps_nan_and_full_precision_keeps_every_bit() -> None:
     col = CHANNEL_INDEX["meas_torque_nm"]
-    x = np.array([100.3, -0.001953125, 0.00195, np.nan, np.inf, 1234.56789])
-    q = CHANNELS[col].quantum
-    assert q == 2.0**-7
+    x = np.array([100.3, -0.03125, 0.0312, np.nan, np.inf, 1234.56789])
+    q = QUANTA[col]
+    assert q == 2.0**-4
     got = stored(x, col, np.dtype(np.float32))
     assert got.dtype == np.float32
-    assert got[0] == np.float32(100.296875) and got[1] == 0.0 and got[2] == 0.0
+    assert got[0] == np.float32(100.3125) and got[1] == 0.0 and got[2] == 0.0
     assert np.isnan(got[3]) and got[4] == np.inf
     assert abs(float(got[5]) - 1234.56789) <= q / 2
     assert np.array_equal(stored(x, col, np.dtype(np.float64)), x, equal_nan=True)
