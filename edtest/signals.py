@@ -110,6 +110,7 @@ def grid_meta(quanta: tuple[float, ...]) -> dict[str, float]:
     """``quanta`` as a run's meta ``storage_grid`` (the rounded channels only)."""
     return {c.name: q for c, q in zip(CHANNELS, quanta, strict=True) if q}
 
+
 # Column indices, as plain ints, for compiled per-step code (numba freezes module globals).
 COL_TIME_S = 0
 COL_CYCLE_INDEX = 1
