@@ -39,6 +39,7 @@ LAYERS: dict[str, int] = {
     "fsutil": 0,  # atomic writes and the run-folder marker
     "table": 0,  # a streamed run's record on disk (the run record's data)
     "malloc": 0,  # the heap: freed channel-sized arrays returned to the system
+    "kernels": 0,  # compiled numba kernels: cached on disk, compiled in a child process
     "interrupts": 0,  # SIGINT/SIGTERM/SIGHUP to one stop request
     "shipped": 0,  # where the shipped cycles and plans are (checkout or installed package)
     "data": 0,  # edtest/data/eds/make_map.py: a script that writes the shipped map

@@ -31,10 +31,6 @@ from __future__ import annotations
 
 import ast
 import hashlib
-import logging
-import pickle
-import subprocess
-import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -44,6 +40,7 @@ import numpy as np
 
 from edtest.bench.base import Bench, BenchIdentity
 from edtest.control.system import ControlSystem, control_step, make_control
+from edtest.kernels import compile_in_child, marker_path, touch
 from edtest.params import TestSetup
 from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
 from edtest.plant.plant import X, make_plant, plant_step
@@ -165,12 +162,7 @@ def _guard_cache(kernel: Callable) -> None:
 def _compiled_marker(kernel: Callable, types: tuple[Any, ...]) -> Path | None:
     """The file that says the disk cache holds ``kernel`` for argument ``types`` (for the
     current sources and numba), or None when the cache has no folder of its own."""
-    path = getattr(getattr(kernel, "_cache", None), "cache_path", None)
-    if not path:
-        return None
-    name = getattr(getattr(kernel, "py_func", None), "__name__", "kernel")
-    key = f"{numba.__version__}\0{sys.version}\0{_sources_hash()}\0{types}".encode()
-    return Path(path) / f"edtest_{name}.{hashlib.sha256(key).hexdigest()[:16]}.compiled"
+    return marker_path(kernel, (_sources_hash(), types))
 
 
 #: numba options of the kernel and the plant tick (see the module docstring: no NRT).
@@ -178,10 +170,6 @@ JIT_OPTIONS: dict[str, Any] = {"cache": True, "error_model": "numpy", "_nrt": Fa
 
 #: Position of the record rows (``out``) among the kernel's arguments.
 _OUT_ARG = 6
-#: Longest wait for a child compiling the kernel, s (it takes about 10 s on this machine).
-CHILD_COMPILE_TIMEOUT_S = 600.0
-
-_log = logging.getLogger(__name__)
 
 
 def compile_kernel(types: tuple[Any, ...], *, in_child: bool = True) -> Callable:
@@ -202,31 +190,14 @@ def compile_kernel(types: tuple[Any, ...], *, in_child: bool = True) -> Callable
         _compile_in_child(types)
     kernel.compile(types)
     kernel.disable_compile()  # C, F and strided rows all take this one compilation
-    if marker is not None:
-        try:
-            marker.touch()
-        except OSError:
-            pass
+    touch(marker)
     return kernel
 
 
 def _compile_in_child(types: tuple[Any, ...]) -> bool:
-    """Compile the kernel for ``types`` into the disk cache in a child process; False (logged)
-    when the child could not (the caller then compiles in this process)."""
-    _log.info("compiling the simulated bench's kernel once, in a child process")
-    try:
-        done = subprocess.run([sys.executable, "-m", "edtest.bench.compile_child"],
-                              input=pickle.dumps(types), capture_output=True,
-                              timeout=CHILD_COMPILE_TIMEOUT_S, check=False)
-    except (OSError, subprocess.SubprocessError) as error:
-        _log.warning("the kernel is compiled in this process: the child failed (%s)", error)
-        return False
-    if done.returncode != 0:
-        tail = done.stderr.decode(errors="replace").strip().splitlines()[-1:] or [""]
-        _log.warning("the kernel is compiled in this process: the child exited %d (%s)",
-                     done.returncode, tail[0])
-        return False
-    return True
+    """Compile the kernel for ``types`` into the disk cache in a child process
+    (:mod:`edtest.bench.compile_child`); False (logged) when it could not."""
+    return compile_in_child(["edtest.bench.compile_child"], types)
 
 
 class _AnyLayoutKernel:

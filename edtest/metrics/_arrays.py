@@ -12,9 +12,9 @@ import math
 from collections.abc import Callable, Iterator, Sequence
 from typing import Literal
 
-import numba
 import numpy as np
 
+from edtest.kernels import cached_kernel
 from edtest.record import RunRecord
 from edtest.table import ChannelFiles
 
@@ -25,7 +25,7 @@ _COMPILED_MIN_ROWS = 100_000
 BLOCK_ROWS = 1 << 18
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def _gather_kernel(data: np.ndarray, cols: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
     """out[j, i] = data[i, cols[j]], one sequential pass over the rows of data."""
     for i in range(data.shape[0]):

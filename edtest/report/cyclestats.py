@@ -12,10 +12,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from edtest.constants import J_PER_KWH, KMH_PER_MPS, PCT_PER_UNIT
+from edtest.kernels import cached_kernel
 from edtest.record import RunRecord
 from edtest.signals import (
     COL_CYCLE_INDEX,
@@ -232,7 +232,7 @@ def _torque_note(record: RunRecord, run: np.ndarray, k: int) -> dict[str, float]
             "steady_max_nm": float(run[4])}
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def _row_pass(d: np.ndarray, starts: np.ndarray, stops: np.ndarray, half: int, band_kmh: float,
               dt: float, k: int, step_nm: float, acc: np.ndarray,
               run: np.ndarray) -> None:  # pragma: no cover - compiled

@@ -8,9 +8,9 @@ largest value in time order, so a one-sample spike is still drawn at its full he
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from edtest.kernels import cached_kernel
 from edtest.record import RecordData
 
 #: Buckets across a full-width plot: 17 cm / 1200 = 0.14 mm per bucket, finer than the 0.8 pt
@@ -100,7 +100,7 @@ def envelope_indices(data: RecordData, n_buckets: int = DEFAULT_BUCKETS,
     return out
 
 
-@numba.njit(cache=True, nogil=True)
+@cached_kernel(nogil=True)
 def _envelope_kernel(data: np.ndarray, cols: np.ndarray, size: int,
                      out: np.ndarray) -> None:  # pragma: no cover - compiled
     """Fill ``out`` (see :func:`envelope_indices`): per bucket of ``size`` rows and per column

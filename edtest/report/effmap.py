@@ -12,12 +12,12 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import numba
 import numpy as np
 
 import edtest
 from edtest.constants import PCT_PER_UNIT, RPM_PER_RADPS, rpm_to_radps
 from edtest.errors import EdtestError
+from edtest.kernels import cached_kernel
 from edtest.params import EdsParams
 from edtest.plant.eds import map_arrays, resolve_map_path, torque_envelope_nm
 from edtest.record import RunRecord
@@ -136,7 +136,7 @@ def operating_grid_of(record: RunRecord, n_speed: int = 70, n_torque: int = 60) 
     return OperatingGrid(n_edges, t_edges, acc[0] * dt, acc[1] * dt, acc[2] * dt)
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def _bin_kernel(n: np.ndarray, t: np.ndarray, p: np.ndarray, n0: float, n_scale: float,
                 t0: float, t_scale: float, acc: np.ndarray) -> None:  # pragma: no cover
     """Samples per cell, Σ T·ω and Σ P per cell into ``acc[0..2]`` (NaN counts as 0; the
