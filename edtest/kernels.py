@@ -9,9 +9,11 @@ this process loads the compilation from the cache. A marker file beside the cach
 child cannot run, the kernel is compiled here (the results are the same).
 
 - :func:`cached_kernel` declares such a kernel (``@cached_kernel()`` instead of
-  ``@numba.njit(cache=True)``); its child is ``python -m edtest.kernels MODULE NAME``.
-- :func:`compile_in_child` runs a child (the simulated bench's kernel has its own,
-  :mod:`edtest.bench.compile_child`).
+  ``@numba.njit(cache=True)``).
+- :func:`load_or_compile` is the step both it and the simulated bench's kernel
+  (:mod:`edtest.bench.sim`) take for a new set of types; the child is
+  ``python -m edtest.kernels MODULE NAME``, NAME an object of MODULE with
+  ``compile(types, in_child=False)``.
 """
 
 from __future__ import annotations
@@ -75,6 +77,18 @@ def compile_in_child(module_args: list[str], types: tuple[Any, ...]) -> bool:
     return True
 
 
+def load_or_compile(dispatcher: Any, types: tuple[Any, ...], parts: tuple[Any, ...],
+                    child: tuple[str, str], *, in_child: bool = True) -> None:
+    """Compile ``dispatcher`` for ``types``, or load it from its disk cache: when the marker of
+    ``parts`` (:func:`marker_path`) is missing, first in the child ``child`` (module, object
+    name; ``in_child``), then here, from the cache that child wrote."""
+    marker = marker_path(dispatcher, parts)
+    if in_child and marker is not None and not marker.is_file():
+        compile_in_child(["edtest.kernels", *child], types)
+    dispatcher.compile(types)
+    touch(marker)
+
+
 class CachedKernel:
     """A numba kernel (``njit(cache=True)``) whose first compilation for a set of argument types
     happens in a child process (see the module docstring). Called like the function."""
@@ -99,11 +113,8 @@ class CachedKernel:
             source = hashlib.sha256(self._source.read_bytes()).hexdigest()
         except OSError:
             source = ""
-        marker = marker_path(self.dispatcher, (source, self.module, self.name, types))
-        if in_child and marker is not None and not marker.is_file():
-            compile_in_child(["edtest.kernels", self.module, self.name], types)
-        self.dispatcher.compile(types)
-        touch(marker)
+        load_or_compile(self.dispatcher, types, (source, self.module, self.name, types),
+                        (self.module, self.name), in_child=in_child)
         self._ready.add(types)
 
 
@@ -114,8 +125,9 @@ def cached_kernel(**options: Any) -> Callable[[Callable[..., Any]], CachedKernel
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m edtest.kernels MODULE NAME``: compile kernel NAME of MODULE for the pickled
-    argument types on standard input; exit 0 when done."""
+    """``python -m edtest.kernels MODULE NAME``: compile kernel NAME of MODULE (an object with
+    ``compile(types, in_child=False)``) for the pickled argument types on standard input; exit 0
+    when done."""
     module, name = (argv or sys.argv[1:])[:2]
     kernel = getattr(importlib.import_module(module), name)
     kernel.compile(pickle.loads(sys.stdin.buffer.read()), in_child=False)

@@ -12,11 +12,10 @@ sources (:func:`kernel_sources`: this module and the ``edtest`` modules it impor
 is kept beside the cache and a changed source flushes it (``_guard_cache``).
 
 When the cache does not hold the kernel yet (the first run after an install or a change of its
-sources), it is compiled in a child process (``python -m edtest.bench.compile_child``) that
-writes the cache, and this process loads it from there: numba's compiler keeps about 60 MB
-alive in the process that compiled (measured on the main job: the run's peak 574 -> 516 MB),
-which the run then carried to its end. A marker beside the cache (``_compiled_marker``) says
-which argument types a child compiled; if the child cannot run, the kernel is compiled here.
+sources), it is compiled in a child process that writes the cache, and this process loads it
+from there (:func:`edtest.kernels.load_or_compile`): numba's compiler keeps about 60 MB alive in
+the process that compiled (measured on the main job: the run's peak 574 -> 516 MB), which the
+run then carried to its end. If the child cannot run, the kernel is compiled here.
 
 Speed: the kernel and the compiled plant tick are compiled without numba's reference counting
 (``JIT_OPTIONS``: ``_nrt=False``). The loop allocates nothing (every array comes from the caller,
@@ -40,7 +39,7 @@ import numpy as np
 
 from edtest.bench.base import Bench, BenchIdentity
 from edtest.control.system import ControlSystem, control_step, make_control
-from edtest.kernels import compile_in_child, marker_path, touch
+from edtest.kernels import load_or_compile
 from edtest.params import TestSetup
 from edtest.plant.delays import PATH_COMMAND, PATH_MEASUREMENT, JitterSource
 from edtest.plant.plant import X, make_plant, plant_step
@@ -159,45 +158,11 @@ def _guard_cache(kernel: Callable) -> None:
         pass
 
 
-def _compiled_marker(kernel: Callable, types: tuple[Any, ...]) -> Path | None:
-    """The file that says the disk cache holds ``kernel`` for argument ``types`` (for the
-    current sources and numba), or None when the cache has no folder of its own."""
-    return marker_path(kernel, (_sources_hash(), types))
-
-
 #: numba options of the kernel and the plant tick (see the module docstring: no NRT).
 JIT_OPTIONS: dict[str, Any] = {"cache": True, "error_model": "numpy", "_nrt": False}
 
 #: Position of the record rows (``out``) among the kernel's arguments.
 _OUT_ARG = 6
-
-
-def compile_kernel(types: tuple[Any, ...], *, in_child: bool = True) -> Callable:
-    """The block loop compiled for argument ``types`` only (or loaded from the disk cache).
-
-    Parameters
-    ----------
-    types
-        numba types of the kernel's arguments.
-    in_child
-        True: when the cache does not hold this compilation yet, compile it in a child process
-        first (see the module docstring), then load it here.
-    """
-    kernel: Any = build_kernel(numba.njit(**JIT_OPTIONS))  # a numba Dispatcher
-    _guard_cache(kernel)
-    marker = _compiled_marker(kernel, types)
-    if in_child and marker is not None and not marker.is_file():
-        _compile_in_child(types)
-    kernel.compile(types)
-    kernel.disable_compile()  # C, F and strided rows all take this one compilation
-    touch(marker)
-    return kernel
-
-
-def _compile_in_child(types: tuple[Any, ...]) -> bool:
-    """Compile the kernel for ``types`` into the disk cache in a child process
-    (:mod:`edtest.bench.compile_child`); False (logged) when it could not."""
-    return compile_in_child(["edtest.bench.compile_child"], types)
 
 
 class _AnyLayoutKernel:
@@ -220,24 +185,33 @@ class _AnyLayoutKernel:
         key = tuple(types)
         kernel = self._by_types.get(key)
         if kernel is None:
-            kernel = self._by_types[key] = compile_kernel(key)
+            kernel = self.compile(key)
         return kernel(*args)
+
+    def compile(self, types: tuple[Any, ...], *, in_child: bool = True) -> Callable:
+        """The block loop compiled for argument ``types`` only, or loaded from the disk cache
+        (in a child process first when the cache does not hold it: ``in_child``)."""
+        kernel: Any = build_kernel(numba.njit(**JIT_OPTIONS))  # a numba Dispatcher
+        _guard_cache(kernel)
+        load_or_compile(kernel, types, (_sources_hash(), types), (__name__, "KERNEL"),
+                        in_child=in_child)
+        kernel.disable_compile()  # C, F and strided rows all take this one compilation
+        self._by_types[types] = kernel
+        return kernel
 
     def dispatchers(self) -> list[Any]:
         """The numba dispatchers compiled so far, one per set of argument types."""
         return list(self._by_types.values())
 
 
-_KERNEL: _AnyLayoutKernel | None = None
+#: The compiled block loop of this process (its child compiles through it too).
+KERNEL = _AnyLayoutKernel()
 
 
 def compiled_kernel() -> Callable:
     """The compiled block loop (compiled, or loaded from the cache, on first call;
     :class:`_AnyLayoutKernel`)."""
-    global _KERNEL
-    if _KERNEL is None:
-        _KERNEL = _AnyLayoutKernel()
-    return _KERNEL
+    return KERNEL
 
 
 _PLANT_TICK: Callable | None = None

@@ -56,6 +56,7 @@ class Window:
     t1_s: float
     cycle_index: int
 
+
 class TimeBase:
     """A record's time base, s, read where it is indexed: a slice, an index array or one row
     (a streamed run's 44 MB channel is never held whole by the figures)."""

@@ -10,6 +10,7 @@ import edtest.bench.sim as sim
 from edtest.bench.sim import SimBench, compiled_kernel
 from edtest.control.system import make_control
 from edtest.cycles import load_cycle
+from edtest.kernels import compile_in_child
 from edtest.params import TestSetup
 from edtest.run.runner import demand_block
 from edtest.signals import N_CHANNELS
@@ -51,8 +52,9 @@ def test_rows_in_every_layout_share_one_compilation_and_give_the_same_record():
 
 def test_a_child_that_cannot_compile_is_logged_and_the_run_compiles_itself(monkeypatch, caplog):
     caplog.set_level(logging.INFO, logger="edtest.kernels")
-    assert sim._compile_in_child(("not", "argument types")) is False  # the child exits 1
+    child = ["edtest.kernels", "edtest.bench.sim", "KERNEL"]  # what KERNEL.compile runs
+    assert compile_in_child(child, ("not", "argument types")) is False  # the child exits 1
     assert "the child exited 1" in caplog.text
     monkeypatch.setattr(sys, "executable", "/nonexistent/python")
-    assert sim._compile_in_child(()) is False
+    assert compile_in_child(child, ()) is False
     assert "the child failed" in caplog.text
