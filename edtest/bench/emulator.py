@@ -100,6 +100,11 @@ class BenchEmulator:
         self.model, self.state = make_plant(setup.eds, setup.dyno, setup.delays, self.dt_s,
                                             self._prepared, setup.bench_plant)
         self._plant_step = compiled_plant_step()  # plant_step, compiled (numba)
+        # compiled (or loaded from numba's cache) now, on a copy of the plant, not in the first
+        # tick of a real-time run: a cold cache took seconds there, and no frame went out
+        self._plant_step(self.model, type(self.state)(*(a.copy() for a in self.state)),
+                         np.array(self._prepared, dtype=np.float64), 0.5, 0.5, self.dt_s,
+                         np.zeros(N_MEAS))
         self.meas = np.zeros(N_MEAS)
         self.meas[MEAS_DC_VOLTAGE_V] = self._prepared[CMD_BAT_VOLTAGE_V]
         self.meas[MEAS_WINDING_TEMP_C] = self.meas[MEAS_INVERTER_TEMP_C] = setup.eds.initial_temp_c
