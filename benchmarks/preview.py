@@ -11,7 +11,15 @@ on one CCBC cycle:
 4. drive one cycle with the speed latency 10 % below and 10 % above the identified one (the torque
    latency as identified): is the identified one where the speed error is least?
 5. drive one cycle with the speed command advanced by its identified latency and the torque
-   command not advanced (torque latency 0), to show what the torque lead costs the speed.
+   command not advanced (torque latency 0), to show what the torque lead costs the speed;
+6. on the realistic plant, drive the none and preview cycles again with a quiet speed sensor (no
+   noise, a 2^20-pulse encoder) and nothing else changed (the noise generator draws the same
+   numbers): what the controller achieves on the shaft, against what the plan's sensor lets the
+   tracking error show. The measured speed reaches the shaft only through the controller's speed
+   feedback term (``control.speed_feedback_gain``; the dynamometer's loop runs on its own shaft
+   speed), so the shaft moves almost as before (speed commands within 0.6 rpm) and the difference
+   of the two measured speeds is, but for that, the speed sensor's own error
+   (``speed_sensor_rms_kmh``), which no controller removes from the measured tracking error.
 
 The tracking error is the RMS of the measured vehicle speed minus the cycle trace at the same
 instant, km/h, over the whole cycle; the torque tracking error the RMS of the measured torque
@@ -76,6 +84,7 @@ def figures(base: TestSetup) -> dict[str, float]:
     none, identified = cycle_record(base, "none", ls, lt), cycle_record(base, "preview", ls, lt)
     rms_none, rms_id = speed_rms_kmh(none), speed_rms_kmh(identified)
     tq_none, tq_id = torque_rms_nm(none), torque_rms_nm(identified)
+    identified_speed_kmh = identified["meas_speed_kmh"].copy()
     del none, identified
     rms_no_torque_lead = one_cycle(base, "preview", ls, 0.0)
     rms_speed_short = one_cycle(base, "preview", 0.9 * ls, lt)
@@ -85,6 +94,9 @@ def figures(base: TestSetup) -> dict[str, float]:
 
     def red(x: float) -> float:
         return 100.0 * (1.0 - x / rms_none)
+
+    quiet = quiet_sensor_figures(base, ls, lt, identified_speed_kmh) if base.bench_plant.model == \
+        "realistic" else {}
 
     print(f"plant {base.bench_plant.model}: identified latency speed {ls * 1e3:.1f} +/- "
           f"{ident.speed.uncertainty_s * 1e3:.1f} ms, torque {lt * 1e3:.1f} +/- "
@@ -100,7 +112,13 @@ def figures(base: TestSetup) -> dict[str, float]:
           f"({red(rms_no_torque_lead):.1f} % less)")
     print(f"  torque tracking RMS (N*m): none {tq_none:.2f}, preview {tq_id:.2f} "
           f"({100.0 * (1.0 - tq_id / tq_none):.1f} % less)")
-    return {
+    if quiet:
+        print(f"  the speed sensor's own error (encoder steps and noise): RMS "
+              f"{quiet['speed_sensor_rms_kmh']:.4f} km/h; with a quiet speed sensor: none "
+              f"{quiet['rms_none_quiet_sensor_kmh']:.4f}, preview "
+              f"{quiet['rms_preview_quiet_sensor_kmh']:.4f} km/h "
+              f"({quiet['reduction_identified_quiet_sensor_pct']:.1f} % less)")
+    return {**quiet,
         "rms_none_kmh": rms_none,
         "rms_preview_identified_kmh": rms_id,
         "rms_preview_minus30_kmh": rms_short,
@@ -119,6 +137,23 @@ def figures(base: TestSetup) -> dict[str, float]:
         "identified_torque_latency_s": lt,
         "identified_speed_latency_uncertainty_s": ident.speed.uncertainty_s,
         "identified_torque_latency_uncertainty_s": ident.torque.uncertainty_s,
+    }
+
+
+def quiet_sensor_figures(base: TestSetup, ls: float, lt: float,
+                         measured_kmh: np.ndarray) -> dict[str, float]:
+    """Step 6 of the module docstring: the none and preview cycles with a quiet speed sensor;
+    ``measured_kmh`` is the preview cycle's measured speed with the plan's sensor."""
+    sensors = replace(base.bench_plant.sensors, speed_noise_rpm=0.0, encoder_ppr=1 << 20)
+    quiet = replace(base, bench_plant=replace(base.bench_plant, sensors=sensors))
+    none, preview = cycle_record(quiet, "none", ls, lt), cycle_record(quiet, "preview", ls, lt)
+    rms_none, rms_preview = speed_rms_kmh(none), speed_rms_kmh(preview)
+    sensor = measured_kmh - preview["meas_speed_kmh"]
+    return {
+        "speed_sensor_rms_kmh": float(np.sqrt(np.mean(sensor * sensor))),
+        "rms_none_quiet_sensor_kmh": rms_none,
+        "rms_preview_quiet_sensor_kmh": rms_preview,
+        "reduction_identified_quiet_sensor_pct": 100.0 * (1.0 - rms_preview / rms_none),
     }
 
 

@@ -5,13 +5,17 @@ system would (each command message on its cycle time, alive counter and checksum
 profile's codecs), and keeps every received frame with its receive time. The judging is
 :mod:`edtest.conformance.clauses`; nothing here decides pass or fail.
 
-Times are ``time.perf_counter()`` seconds at receipt (the alignment with the phases) and the
-interface's own timestamp (``msg.timestamp``, for the periods: hardware time stamps where the
-interface has them).
+Times: each frame keeps its receipt time (``time.perf_counter()`` when the tester dequeued it),
+the interface's own timestamp (``msg.timestamp``: the kernel's or the adapter's receive time, the
+sender's on python-can's virtual bus; the periods are judged on it) and ``t_s``, the timestamp
+on the tester's clock (:func:`on_tester_clock`), which the reaction times are judged on. A frame
+the tester dequeued late (the host did not schedule it: in a silent phase no send gap shows it)
+then still counts at the time it was on the bus, not when the tester got round to reading it.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -40,18 +44,24 @@ class Phase:
     corrupt: str | None = None
 
 
+#: A frame whose timestamp, on the tester's clock, lies more than this before its receipt is
+#: taken at its receipt instead (the interface's clock stepped, e.g. the system clock set), s.
+MAX_STAMP_LAG_S = 0.5
+
+
 @dataclass
 class Frame:
     """One received frame."""
 
-    t_s: float  # perf_counter at receipt
-    stamp_s: float  # the interface's timestamp
+    t_s: float  # its time on the tester's clock (perf_counter, s): on_tester_clock
+    stamp_s: float  # the interface's timestamp (0: none)
     codec: MessageCodec | None  # None: no feedback message of the profile (id or id type)
     arbitration_id: int
     extended: bool
     dlc: int
     data: bytes
     decoded: Decoded | None
+    rx_s: float = math.nan  # perf_counter when the tester dequeued it (nan: t_s is that)
 
 
 @dataclass
@@ -109,8 +119,9 @@ def drive(bus: can.BusABC, profile: BenchProfile, phases: list[Phase], *, dt_s: 
                 continue  # other traffic on the bus
             data = bytes(msg.data)
             decoded = codec.decode(data) if codec is not None and len(data) == codec.message.length else None
-            trace.frames.append(Frame(time.perf_counter(), float(msg.timestamp or 0.0), codec,
-                                      msg.arbitration_id, bool(msg.is_extended_id), msg.dlc, data, decoded))
+            rx = time.perf_counter()
+            trace.frames.append(Frame(rx, float(msg.timestamp or 0.0), codec, msg.arbitration_id,
+                                      bool(msg.is_extended_id), msg.dlc, data, decoded, rx))
 
     silent_before = True
     for phase in phases:
@@ -142,4 +153,29 @@ def drive(bus: can.BusABC, profile: BenchProfile, phases: list[Phase], *, dt_s: 
             trace.lateness_s.append(time.perf_counter() - tick)
         trace.phases[phase.name] = (start, time.perf_counter())
         silent_before = phase.values is None
+    on_tester_clock(trace)
     return trace
+
+
+def on_tester_clock(trace: Trace) -> None:
+    """Set each frame's ``t_s`` to its interface timestamp on the tester's clock.
+
+    The two clocks differ by an offset (the interface's is the epoch, the tester's
+    ``perf_counter``): per phase, it is the least receipt-minus-timestamp of the phase's frames
+    (the frames dequeued at once; over a few seconds the clocks drift by microseconds). A frame
+    without a timestamp, or one that would then lie more than :data:`MAX_STAMP_LAG_S` before its
+    receipt (a clock step), keeps its receipt time.
+    """
+    frames = [f for f in trace.frames if f.stamp_s > 0.0 and math.isfinite(f.stamp_s)]
+    if not frames:
+        return
+    overall = min(f.rx_s - f.stamp_s for f in frames)
+    windows = sorted(trace.phases.values())
+    offsets = []
+    for t0, t1 in windows:
+        lags = [f.rx_s - f.stamp_s for f in frames if t0 <= f.rx_s < t1]
+        offsets.append(min(lags) if lags else overall)
+    for f in frames:
+        i = next((k for k, (t0, t1) in enumerate(windows) if t0 <= f.rx_s < t1), None)
+        t = f.stamp_s + (overall if i is None else offsets[i])
+        f.t_s = t if f.rx_s - t <= MAX_STAMP_LAG_S else f.rx_s

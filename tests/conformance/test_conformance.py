@@ -121,3 +121,43 @@ def test_a_dropout_is_the_jitter_clauses_and_a_slow_rate_the_periods() -> None:
     assert not by[("jitter", name)].passed
     by, name = _judged_periods([0.020] * 300)
     assert not by[("period", name)].passed and by[("period", name)].measured.startswith("mean 20.00")
+
+
+def _fault_trace(rx_lag_s: float, stamp_step_s: float = 0.0):
+    """A silent 'lost' phase from t = 10 s: the dynamometer's feedback every 10 ms on the bus,
+    its fault flag from 110 ms on; the tester dequeued the frames from 100 to 200 ms
+    ``rx_lag_s`` late (the host did not schedule it); the interface's clock is the epoch (plus
+    ``stamp_step_s`` from 150 ms on: the system clock set)."""
+    from edtest.bench.codec import Decoded
+    from edtest.bench.profile import load_profile
+    from edtest.conformance.tester import Frame, Trace, on_tester_clock
+
+    codec = load_profile().message_for("dyno_fault")
+    epoch = 1.7e9
+    frames = []
+    for k in range(50):
+        t_bus = 10.0 + 0.01 * k
+        lag = 3e-5 + (rx_lag_s if 10 <= k < 20 else 0.0)
+        step = stamp_step_s if k >= 15 else 0.0
+        decoded = Decoded({"dyno_fault": k >= 11}, None, True)
+        frames.append(Frame(t_bus + lag, epoch + t_bus + step, codec, codec.frame_id,
+                            codec.is_extended_id, codec.message.length, bytes(8), decoded,
+                            t_bus + lag))
+    trace = Trace(frames=frames, phases={"lost": (10.0, 10.5)})
+    on_tester_clock(trace)
+    return trace
+
+
+def test_reaction_times_are_judged_at_bus_time_not_when_the_tester_read_the_frame() -> None:
+    from edtest.conformance.judging import first_time, series
+
+    # the tester read the frames 70 ms late: the fault flag still counts at 110 ms, as on the bus
+    late = _fault_trace(0.070)
+    assert first_time(series(late.frames, "dyno_fault"), bool, 10.0) == pytest.approx(0.110, abs=1e-4)
+    # at receipt it would have been 180 ms, outside D8's 60-150 ms
+    rx = [(f.rx_s, f.decoded.values["dyno_fault"]) for f in late.frames]
+    assert first_time(rx, bool, 10.0) == pytest.approx(0.180, abs=1e-4)
+    # a timestamp that jumps back by a second (the clock set) is not believed: receipt time
+    stepped = _fault_trace(0.0, stamp_step_s=-1.0)
+    assert [f.t_s == f.rx_s for f in stepped.frames][14:16] == [False, True]
+    assert first_time(series(stepped.frames, "dyno_fault"), bool, 10.0) == pytest.approx(0.110, abs=1e-4)
