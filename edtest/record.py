@@ -8,6 +8,7 @@ when a run stops early (a limit, a lost CAN message, Ctrl-C).
 from __future__ import annotations
 
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -106,6 +107,33 @@ class StopReason:
     def aborted(self) -> bool:
         """True when the run did not end normally (the report says ABORTED)."""
         return not self.code.completed
+
+
+#: Recorded channels computed from a measured one (``blank_unmeasured`` blanks them with it).
+DERIVED_FROM: dict[str, tuple[str, ...]] = {
+    "meas_speed_rpm": ("meas_speed_kmh",),
+    "dc_voltage_v": ("dc_power_w",),
+    "dc_current_a": ("dc_power_w",),
+}
+
+
+def blank_unmeasured(data: np.ndarray | ChannelFiles, unmeasured: Mapping[str, Any]) -> list[str]:
+    """Make the recorded channels of quantities the bench never measured NaN (and the channels
+    computed from them, :data:`DERIVED_FROM`); returns their names.
+
+    A CAN bench that received no frame of a feedback message in the whole run
+    (``extras["unmeasured"]``: quantity -> its messages) has recorded the zeros its measurement
+    vector starts with: no reading, and a limit check must not find them inside its limit.
+    """
+    names = sorted({d for name in unmeasured for d in (name, *DERIVED_FROM.get(name, ()))})
+    cols = [CHANNEL_INDEX[n] for n in names if n in CHANNEL_INDEX]
+    if not cols:
+        return []
+    if isinstance(data, ChannelFiles):
+        data.blank(cols)
+    else:
+        data[:, cols] = np.nan
+    return names
 
 
 @dataclass

@@ -19,7 +19,7 @@ import numpy as np
 
 from edtest.errors import EdtestError, InputError
 from edtest.livefolder import finished
-from edtest.record import STOP_TEXT, RunRecord, StopCode, StopReason
+from edtest.record import STOP_TEXT, RunRecord, StopCode, StopReason, blank_unmeasured
 from edtest.run import journal as jr
 from edtest.run.stream import (
     FLUSH_S,
@@ -52,6 +52,9 @@ def _read_parquet(path: Path, full_precision: bool) -> ChannelFiles:
 
 def _start_entry(folder: Path, entries: list[dict[str, Any]]) -> dict[str, Any]:
     head = jr.last(entries, "start")
+    if head is None and not folder.is_dir():
+        what = "a file, not a folder" if folder.exists() else "no such folder"
+        raise InputError(f"{folder}: {what} (expected a run folder, reports/<plan>-<timestamp>/)")
     if head is None:
         raise InputError(f"{folder}: not a run folder of a streamed run (no '{jr.JOURNAL}' with "
                          "a start entry)")
@@ -131,6 +134,9 @@ def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
                                  for k, v in ts["extras"].items()}
     if not ends_after_resume:
         extras["incomplete"] = {"rows": int(data.shape[0]), "last_batch_whole": whole}
+    elif end is not None and end.get("unmeasured"):  # quantities the bench never sent: NaN
+        extras["unmeasured"] = end["unmeasured"]
+        blank_unmeasured(data, extras["unmeasured"])
     return plan, RunRecord(setup=setup, data=data, dt_s=dt, stop=stop, cycles_completed=done,
                            meta=meta, extras=extras)
 

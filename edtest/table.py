@@ -135,6 +135,17 @@ class ChannelFiles:
         self.n_rows = int(self._first[-1])
         self._before = np.cumsum([0] + [d.itemsize for d in dtypes])  # bytes per row before c
         self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
+        self._blank: frozenset[int] = frozenset()
+
+    def blank(self, cols: Iterable[int]) -> None:
+        """Read channels ``cols`` as NaN from now on (float channels only): a quantity the bench
+        never measured is not the zeros its rows hold (:func:`edtest.record.blank_unmeasured`)."""
+        cols = frozenset(range(N_CHANNELS)[c] for c in cols)
+        if any(self.dtypes[c].kind != "f" for c in cols):
+            raise ValueError("only float channels can be blanked")
+        self._blank = self._blank | cols
+        for c in cols:
+            self._cache.pop(c, None)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -148,6 +159,9 @@ class ChannelFiles:
         dt = self.dtypes[col]
         out = np.empty(max(stop - start, 0), dtype=dt)
         if not out.size:
+            return out
+        if col in self._blank:
+            out.fill(np.nan)
             return out
         fd = self._file.fileno()
         k = int(np.searchsorted(self._first, start, side="right")) - 1
@@ -250,7 +264,9 @@ class ChannelFiles:
 
     def head(self, n_rows: int) -> ChannelFiles:
         """The first ``n_rows`` rows (the same file, read no further)."""
-        return ChannelFiles(self._file, self.dtypes, _first_rows(self._blocks, n_rows))
+        head = ChannelFiles(self._file, self.dtypes, _first_rows(self._blocks, n_rows))
+        head._blank = self._blank
+        return head
 
     def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
         """The whole [n_rows, N_CHANNELS] float64 array (every channel in memory)."""

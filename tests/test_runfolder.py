@@ -156,6 +156,11 @@ def test_report_of_a_folder_cut_off_mid_batch_keeps_the_whole_batches(runs, tmp_
 def test_report_of_a_folder_without_a_journal_is_one_clear_line(tmp_path):
     with pytest.raises(InputError, match="not a run folder"):
         report_folder(tmp_path, pdf=False)
+    with pytest.raises(InputError, match="missing: no such folder"):
+        report_folder(tmp_path / "missing", pdf=False)
+    (tmp_path / "a.txt").write_text("x")
+    with pytest.raises(InputError, match="a.txt: a file, not a folder"):
+        report_folder(tmp_path / "a.txt", pdf=False)
 
 
 def test_a_failing_stream_writer_never_stalls_or_breaks_the_run(tmp_path, monkeypatch):

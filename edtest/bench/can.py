@@ -151,7 +151,8 @@ class CanBench(CanStartup):
 
     def extras(self) -> dict[str, Any]:
         """What the run record keeps of this bench: ``loop_lateness_s``, ``can_log``,
-        ``last_frames``, ``bench_fault``, frame counts."""
+        ``last_frames``, ``bench_fault``, frame counts, ``unmeasured`` (the measured quantities
+        no feedback frame brought, with their messages)."""
         out: dict[str, Any] = {
             "can_log": str(self.log_path) if self.log_path is not None else None,
             "last_frames": self.last_frames(),
@@ -163,6 +164,9 @@ class CanBench(CanStartup):
             out["loop_lateness_s"] = stats
             out["loop_stalls"] = {"n": len(self._stalls), "max_s": max(self._stalls, default=0.0)}
         out["feedback_period_s"] = self.supervisor.periods()
+        unmeasured = self.supervisor.unmeasured()
+        if unmeasured:  # the record's channels of these are blanked (edtest.run.runner)
+            out["unmeasured"] = unmeasured
         out["feedback_period_tolerance_pct"] = self.setup.limits.feedback_period_tolerance_pct
         if self._bsim_ready_s is not None:
             out["bsim_ready_after_s"] = self._bsim_ready_s

@@ -76,7 +76,8 @@ class CanStartup(CanSafeStop):
             self._send(self._command_values(self._last_cmd), all_messages=not self.realtime)
             self._end_step()
             self.supervisor.check_timeouts(self.now_s())  # a silent bus is a timeout, named as such
-        self._bsim_ready_s = self.now_s() - t0
+        if ready():  # (not when a fault ended the wait: the output never came on)
+            self._bsim_ready_s = self.now_s() - t0
 
     def _keep(self) -> None:
         """The keeper thread: hold the bench while the control loop is away (see the module text)."""

@@ -317,6 +317,20 @@ class Supervisor:
             }
         return out
 
+    def unmeasured(self) -> dict[str, list[str]]:
+        """The measured quantities (:data:`MEAS_OF` names) that no frame brought in the whole
+        run, each with the feedback messages that carry it: their values in the measurement
+        vector are its zero start, never a reading."""
+        carriers: dict[str, list[str]] = {}
+        received: set[str] = set()
+        for s in self.streams.values():
+            for name in s.codec.logical_names:
+                if name in MEAS_OF:
+                    carriers.setdefault(name, []).append(s.codec.name)
+                    if s.frames:
+                        received.add(name)
+        return {name: names for name, names in carriers.items() if name not in received}
+
     def error_counts(self) -> dict[str, dict[str, int]]:
         """Checksum and counter errors per feedback message (those the error window absorbed
         and the one that stopped the run)."""

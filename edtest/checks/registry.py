@@ -77,7 +77,11 @@ class CheckContext:
         if m is None:
             return f"metric {key} was not computed"
         text = m.description
-        return text[text.find("(not available"):].strip("()") if "(not available" in text else text
+        at = text.find("(not available")
+        if at < 0:
+            return text
+        reason = text[at + 1:]  # "not available: ...)", the closing parenthesis its own
+        return reason[:-1] if reason.endswith(")") else reason
 
     def cached(self, key: str, compute: Callable[[], Any]) -> Any:
         """A value computed once per run (e.g. a band analysis shared by several checks)."""

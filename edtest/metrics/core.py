@@ -179,8 +179,15 @@ def compute_metrics(
     return m
 
 
-def _empty(record: RunRecord) -> str:
-    return "no samples recorded" if record.n_steps == 0 else ""
+def _empty(record: RunRecord, channels: tuple[str, ...] | None = None) -> str:
+    """Why a record's metrics may be NaN: no samples, or a quantity among ``channels`` (None:
+    any) the bench never sent (``extras["unmeasured"]``)."""
+    if record.n_steps == 0:
+        return "no samples recorded"
+    unmeasured = record.extras.get("unmeasured") or {}
+    never = [f"{name} (no {' or '.join(msgs)} frame received)" for name, msgs in unmeasured.items()
+             if channels is None or name in channels]
+    return f"the bench never sent {', '.join(never)}" if never else ""
 
 
 def _tracking(
@@ -250,23 +257,29 @@ def _energy(
 
 
 def _limits(m: dict[str, Metric], record: RunRecord, cols: Columns) -> None:
-    why = _empty(record)
     p = peaks(record, cols)
-    for key, value, unit, text in (
-        ("peak_winding_temp_c", p.winding_temp_c, "degC", "highest winding temperature"),
-        ("peak_inverter_temp_c", p.inverter_temp_c, "degC", "highest inverter temperature"),
-        ("peak_discharge_current_a", p.discharge_current_a, "A", "highest DC discharge current"),
-        ("peak_charge_current_a", p.charge_current_a, "A", "highest DC charge current"),
-        ("min_dc_voltage_v", p.min_dc_voltage_v, "V", "lowest DC-link voltage"),
-        ("max_dc_voltage_v", p.max_dc_voltage_v, "V", "highest DC-link voltage"),
-        ("peak_dc_power_kw", p.discharge_power_kw, "kW", "highest DC power out"),
-        ("peak_regen_power_kw", p.regen_power_kw, "kW", "highest DC power back in"),
-        ("peak_mech_power_kw", p.mech_power_kw, "kW", "highest motor shaft power"),
-        ("max_speed_rpm", p.max_speed_rpm, "rpm", "highest measured motor speed"),
-        ("max_torque_nm", p.max_torque_nm, "N*m", "highest measured motor torque"),
-        ("min_torque_nm", p.min_torque_nm, "N*m", "lowest measured motor torque"),
+    temp_w, temp_i, current, voltage = ("winding_temp_c",), ("inverter_temp_c",), \
+        ("dc_current_a",), ("dc_voltage_v",)
+    shaft, speed, torque = ("meas_torque_nm", "meas_speed_rpm"), ("meas_speed_rpm",), \
+        ("meas_torque_nm",)
+    for key, value, unit, text, channels in (
+        ("peak_winding_temp_c", p.winding_temp_c, "degC", "highest winding temperature", temp_w),
+        ("peak_inverter_temp_c", p.inverter_temp_c, "degC", "highest inverter temperature",
+         temp_i),
+        ("peak_discharge_current_a", p.discharge_current_a, "A", "highest DC discharge current",
+         current),
+        ("peak_charge_current_a", p.charge_current_a, "A", "highest DC charge current", current),
+        ("min_dc_voltage_v", p.min_dc_voltage_v, "V", "lowest DC-link voltage", voltage),
+        ("max_dc_voltage_v", p.max_dc_voltage_v, "V", "highest DC-link voltage", voltage),
+        ("peak_dc_power_kw", p.discharge_power_kw, "kW", "highest DC power out", current + voltage),
+        ("peak_regen_power_kw", p.regen_power_kw, "kW", "highest DC power back in",
+         current + voltage),
+        ("peak_mech_power_kw", p.mech_power_kw, "kW", "highest motor shaft power", shaft),
+        ("max_speed_rpm", p.max_speed_rpm, "rpm", "highest measured motor speed", speed),
+        ("max_torque_nm", p.max_torque_nm, "N*m", "highest measured motor torque", torque),
+        ("min_torque_nm", p.min_torque_nm, "N*m", "lowest measured motor torque", torque),
     ):
-        _put(m, key, value, unit, text, why)
+        _put(m, key, value, unit, text, _empty(record, channels))
 
 
 def _drive_quality(m: dict[str, Metric], record: RunRecord, cols: Columns) -> None:

@@ -101,17 +101,22 @@ def peaks(record: RunRecord, columns: Columns | None = None) -> Peaks:
     return Peaks(
         winding_temp_c=lo_hi(COL_WINDING_TEMP_C)[1],
         inverter_temp_c=lo_hi(COL_INVERTER_TEMP_C)[1],
-        discharge_current_a=max(0.0, i_hi),
-        charge_current_a=max(0.0, -i_lo),
+        discharge_current_a=_positive(i_hi),
+        charge_current_a=_positive(-i_lo),
         min_dc_voltage_v=u_lo,
         max_dc_voltage_v=u_hi,
-        discharge_power_kw=max(0.0, p_hi) / W_PER_KW,
-        regen_power_kw=max(0.0, -p_lo) / W_PER_KW,
-        mech_power_kw=max(0.0, float(np.max(power)) / RPM_PER_RADPS) / W_PER_KW,
+        discharge_power_kw=_positive(p_hi) / W_PER_KW,
+        regen_power_kw=_positive(-p_lo) / W_PER_KW,
+        mech_power_kw=_positive(float(np.max(power)) / RPM_PER_RADPS) / W_PER_KW,
         max_speed_rpm=n_hi,
         max_torque_nm=t_hi,
         min_torque_nm=t_lo,
     )
+
+
+def _positive(value: float) -> float:
+    """``max(0, value)``, NaN kept (Python's ``max(0.0, nan)`` is 0.0: a NaN would pass)."""
+    return value if math.isnan(value) else max(0.0, value)
 
 
 def within(value: float, low: float | None = None, high: float | None = None) -> bool:

@@ -289,3 +289,27 @@ def test_a_bench_that_never_answers_is_named_at_the_start_real_time() -> None:
     assert int(meas[MEAS_FAULT_BITS]) == FAULT_COMM_TIMEOUT
     assert bench.fault.message == ("no DynoFb, EdsFb, EdsDcLink, EdsTemp, BsimFb within 1 s of the start (startup.wait_s): "
                                    "is the bench powered and on this bus?")
+    extras = bench.extras()
+    # nothing was measured, and the record says so; the battery simulator never came on
+    assert extras["unmeasured"] == {"meas_speed_rpm": ["DynoFb"], "meas_torque_nm": ["DynoFb"],
+                                    "winding_temp_c": ["EdsTemp"], "inverter_temp_c": ["EdsTemp"],
+                                    "dc_voltage_v": ["BsimFb"], "dc_current_a": ["BsimFb"]}
+    assert "bsim_ready_after_s" not in extras
+
+
+@pytest.mark.slow
+def test_a_run_on_a_bench_that_never_answers_passes_no_check(tmp_path: Path) -> None:
+    """Its record holds the zeros the measurement vector starts with, not readings: the limit
+    checks (evaluated for aborted runs too) must not find 0 degC and 0 A inside their limits."""
+    from edtest.plan import load_plan
+    from edtest.session import BenchOptions, execute_plan
+
+    plan = load_plan(Path(__file__).resolve().parents[2] / "testplans" / "ccbc_bus_quick.yaml")
+    run = execute_plan(plan, None, bench=BenchOptions("virtual:nobody-here-y"),
+                       report_root=tmp_path, pdf=False)
+    assert run.record is not None and run.record.stop.aborted
+    assert run.record.n_steps >= 1 and math.isnan(run.record["winding_temp_c"][0])
+    assert [r.name for r in run.results if r.passed] == []
+    by = {r.name: r for r in run.results}
+    assert "the bench never sent winding_temp_c (no EdsTemp frame received)" in by["winding_temperature"].message
+    assert "peak discharge current n/a A" in by["battery_current"].message

@@ -46,3 +46,35 @@ def test_empty_record_gives_nan_peaks():
 def test_within():
     assert within(5.0, 0.0, 5.0) and within(5.0, high=6.0) and not within(5.0, low=5.1)
     assert not within(math.nan, 0.0, 1.0)
+
+
+def test_a_nan_current_or_power_is_a_nan_peak_never_zero():
+    # max(0.0, nan) is 0.0 in Python: a NaN peak would have passed every current limit
+    nan = math.nan
+    p = peaks(make_record(3, dc_current_a=[1.0, nan, 3.0], dc_power_w=[1.0, nan, 3.0],
+                          meas_torque_nm=[1.0, nan, 1.0], meas_speed_rpm=[1.0, 1.0, 1.0]))
+    assert math.isnan(p.discharge_current_a) and math.isnan(p.charge_current_a)
+    assert math.isnan(p.discharge_power_kw) and math.isnan(p.regen_power_kw)
+    assert math.isnan(p.mech_power_kw)
+
+
+def test_unmeasured_quantities_are_blanked_with_what_is_computed_from_them(tmp_path):
+    from edtest.record import blank_unmeasured
+    from edtest.signals import CHANNEL_INDEX, N_CHANNELS
+    from edtest.table import ChannelWriter
+
+    unmeasured = {"meas_speed_rpm": ["DynoFb"], "dc_current_a": ["BsimFb"]}
+    blanked = ["dc_current_a", "dc_power_w", "meas_speed_kmh", "meas_speed_rpm"]
+    rows = np.ones((4, N_CHANNELS))
+    assert blank_unmeasured(rows, unmeasured) == blanked
+    writer = ChannelWriter(tmp_path, [np.dtype(np.float32)] * N_CHANNELS)
+    writer.append_columns(list(np.ones((N_CHANNELS, 4))))
+    files = files_before = writer.finish()
+    files.column(CHANNEL_INDEX["dc_power_w"])  # cached before: blanked all the same
+    blank_unmeasured(files, unmeasured)
+    for data in (rows, files, files_before.head(2)):
+        for name in CHANNEL_INDEX:
+            values = np.asarray(data[:, CHANNEL_INDEX[name]], dtype=np.float64)
+            assert np.isnan(values).all() == (name in blanked), name
+    assert np.isnan(files.raw(CHANNEL_INDEX["dc_current_a"], 0, 4)).all()  # what the data files read
+    assert blank_unmeasured(rows, {}) == []
