@@ -20,6 +20,7 @@ Exit codes: 0 success, 1 a check failed or the run was aborted, 2 bad command li
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -261,7 +262,13 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point: parse, dispatch, turn edtest's own errors into one line and an exit code."""
     args = build_parser().parse_args(argv)
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
+        sys.stdout.flush()  # (a reader that went away is seen here, not at the exit)
+        return code
+    except BrokenPipeError:  # `edtest cycles | head`: the reader has what it wanted
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes at exit
+        return 141  # 128 + SIGPIPE, as a shell reports a command a closed pipe ended
     except (InputError, BenchError) as error:
         print(f"edtest: {error}", file=sys.stderr)
         return EXIT_INPUT

@@ -120,12 +120,18 @@ def run_plan_file(path: Path, *, bench: BenchOptions | None = None,
     for line in warnings:  # once, at the start
         progress_stream.write(f"edtest: {line}\n")
     runs = []
+    gone: list[bool] = []  # the progress stream's reader went away: the run goes on unshown
     for system in (plan.system_names if plan.systems else [None]):
         tty = progress_stream.isatty()
 
         def write(text: str, newline: bool) -> None:
-            progress_stream.write(text + ("\n" if newline else ""))
-            progress_stream.flush()
+            if gone:
+                return
+            try:
+                progress_stream.write(text + ("\n" if newline else ""))
+                progress_stream.flush()
+            except (BrokenPipeError, ValueError):  # (a closed pipe, a closed file)
+                gone.append(True)
 
         progress = ProgressLine(plan.name + (f"[{system}]" if system else ""),
                                 plan.to_setup(system), write, tty)

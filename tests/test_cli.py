@@ -100,3 +100,20 @@ def test_a_plan_can_drive_one_cycle_without_preview_beside_its_run(tmp_path: Pat
     assert metrics["preview_reduction_pct"]["value"] == pytest.approx(
         100 * (1 - rms_preview / rms_none))
     assert (folder / "figures" / "preview_vs_none.svg").is_file()
+
+
+def test_a_reader_that_goes_away_ends_the_listing_without_a_traceback() -> None:
+    """`edtest cycles | head -1`: the pipe is closed before edtest writes."""
+    import os
+    import subprocess
+    import sys
+
+    read, write = os.pipe()
+    os.close(read)  # the reader is gone before edtest has imported anything
+    try:
+        done = subprocess.run([sys.executable, "-m", "edtest", "cycles"], stdout=write,
+                              stderr=subprocess.PIPE, text=True, timeout=120)
+    finally:
+        os.close(write)
+    assert done.returncode == 141, done.stderr
+    assert done.stderr == ""

@@ -83,3 +83,31 @@ def test_phases_off_a_terminal_are_one_line_each() -> None:
     progress.close()
     assert term.out[1] == "edtest bus: cycles done: 2 driven, SOC 90.0 %, 0:00:03\n"
     assert term.out[2].startswith("edtest bus: report done in ") and len(term.out) == 3
+
+
+def test_a_progress_stream_that_goes_away_does_not_stop_the_run(tmp_path) -> None:
+    """`edtest run PLAN 2>&1 | head`: once the reader is gone, writing the progress fails; the
+    run (on a real bench: the test) goes on to its end, unshown."""
+    from pathlib import Path
+
+    from edtest.session_run import run_plan_file
+
+    class ClosedPipe:
+        writes = 0
+
+        def isatty(self) -> bool:
+            return False
+
+        def write(self, text: str) -> int:
+            ClosedPipe.writes += 1
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self) -> None:
+            pass
+
+    plan = Path(__file__).resolve().parents[1] / "testplans" / "ccbc_bus_quick.yaml"
+    outcome = run_plan_file(plan, report_dir=None, progress_stream=ClosedPipe())
+    (run,) = outcome.runs
+    assert run.error is None and run.record is not None
+    assert run.record.stop.code.name == "MAX_CYCLES"
+    assert ClosedPipe.writes == 1  # tried once, then left alone
