@@ -81,7 +81,7 @@ def read_hppc_csv(path: str | Path) -> Hppc:
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             row = int(bad[0])
-            raise InputError(f"expected a finite number, got {frame[column].iloc[row]!r}",
+            raise InputError(f"expected a finite number, got {str(frame[column].iloc[row])!r}",
                              file=path, line=row + 2, field=column)
         arrays.append(values)
     t, i, v = arrays

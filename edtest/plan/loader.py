@@ -224,6 +224,10 @@ def _prepare(path: Path, overrides: tuple[dict[str, Any], Marks] | None = None
              ) -> tuple[dict[str, Any], PlanSource, list[PlanError]]:
     """Read a plan, merge its vehicle file and systems, resolve files, validate its checks."""
     plan_file = read_yaml(path, what="plan")
+    top = set(plan_file.data)
+    if {"plan", "parameters"} <= top and not {"vehicle", "cycle"} & top:
+        raise PlanError("a sweep file, not a test plan (it varies the parameters: of its base "
+                        "plan:); run it with edtest sweep, or run its base plan", file=path)
     files: dict[str, Path] = {}
     data, marks = _with_vehicle_file(plan_file.data, plan_file.marks, path, files)
     if overrides is not None:  # a sweep's variant: its values (and their marks) win

@@ -121,6 +121,9 @@ def test_bad_csv_names_file_line_and_column(tmp_path):
     with pytest.raises(InputError) as err:
         read_hppc_csv(csv)
     assert str(err.value).startswith(f"{csv}:3 current_a: expected a finite number, got 'x'")
+    csv.write_text("time_s,current_a,voltage_v\n0,0,350\n1,nan,350\n2,0,350\n")
+    with pytest.raises(InputError, match=r"current_a: expected a finite number, got 'nan'$"):
+        read_hppc_csv(csv)  # the value as written, not numpy's repr np.float64(nan)
     out = subprocess.run([sys.executable, "-m", "edtest", "fit-battery", str(csv), "--pairs", "2",
                           "--capacity-ah", "100"], capture_output=True, text=True, timeout=300)
     assert out.returncode == 4 and "bad.csv:3 current_a" in out.stderr and "Traceback" not in out.stderr

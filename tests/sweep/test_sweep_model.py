@@ -168,3 +168,18 @@ def test_unreachable_scheduler_from_the_environment_is_one_line(tmp_path, capsys
     assert err.startswith("edtest: --scheduler: cannot reach the Dask scheduler "
                           "'tcp://127.0.0.1:9': ")
     assert len(err.splitlines()) == 1
+
+
+def test_a_plan_given_as_a_sweep_and_a_sweep_given_as_a_plan_are_one_line_each() -> None:
+    from edtest.plan import load_plan
+
+    with pytest.raises(PlanError) as err:
+        load_sweep(QUICK_PLAN)
+    assert str(err.value) == (f"{QUICK_PLAN}: a test plan, not a sweep file (a sweep file names "
+                              "its base plan: and the parameters: it varies, docs/sweep.md); run "
+                              "a plan with edtest run or pytest --testplan")
+    with pytest.raises(PlanError) as err:
+        load_plan(SHIPPED_SWEEP)
+    assert str(err.value).endswith("a sweep file, not a test plan (it varies the parameters: of "
+                                   "its base plan:); run it with edtest sweep, or run its base plan")
+    assert "\n" not in str(err.value)
