@@ -108,15 +108,7 @@ def pytest_configure(config: pytest.Config) -> None:
                 open_bus(args if entry.name == PYTHON_CAN_BENCH else f"socketcan:{args}").shutdown()
         except BenchConnectionError as error:
             errors.append(str(error))
-    profile = config.getoption("bench_profile")
-    if wanted and profile is not None:
-        try:  # a bad profile is a usage error up front, like a bad plan
-            from edtest.bench.profile import load_profile
-
-            load_profile(base / profile)
-        except (EdtestError, OSError) as error:
-            errors.append(str(error))
-    if wanted:
+    if wanted:  # (a bad bench profile is one of them: a usage error up front, like a bad plan)
         report_dir = config.getoption("report_dir")
         errors += option_errors(_bench_options(config), _report_root(config),
                                 report_dir_given=report_dir is not None)

@@ -87,12 +87,21 @@ class BenchOptions:
 
 def option_errors(bench: BenchOptions, report_dir: Path | None, *,
                   report_dir_given: bool = False) -> list[str]:
-    """Options that would be ignored or would lose the run's data at its end, checked before
-    anything runs (one line each): ``--realtime`` on the simulated bench, ``--report-dir`` with
-    ``--no-report``, a report folder that is a file, read-only or cannot be created."""
+    """Options that would be ignored, fail the run or lose its data at its end, checked before
+    anything runs (one line each): ``--realtime`` on the simulated bench, a bench profile that
+    does not load, ``--report-dir`` with ``--no-report``, a report folder that is a file,
+    read-only or cannot be created."""
+    from edtest.errors import EdtestError
     from edtest.fsutil import writable_dir_problem
 
     errors = []
+    if bench.profile is not None:  # a bad profile is bad input, like a bad plan: not a failed run
+        from edtest.bench.profile import load_profile
+
+        try:
+            load_profile(bench.profile)
+        except (EdtestError, OSError) as error:
+            errors.append(str(error))
     if bench.realtime and bench.spec.strip() == "sim":
         errors.append("--realtime: applies to CAN benches (virtual, can0, <interface>:<channel>); "
                       "--bench sim runs its compiled plant as fast as it can")

@@ -78,6 +78,18 @@ def test_run_with_a_bad_plan_is_one_line_and_exit_4(tmp_path: Path, capsys: pyte
     assert "quick.yaml:" in err and "cycle.speed_unitt: unknown key" in err
 
 
+def test_run_with_a_bad_bench_profile_is_one_line_and_exit_4_before_any_run(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    profile = tmp_path / "lab.yaml"
+    profile.write_text("dbc: lab.dbc\n")
+    plan = Path(__file__).resolve().parents[1] / "testplans" / "ccbc_bus_quick.yaml"
+    assert main(["run", str(plan), "--bench", "virtual", "--bench-profile", str(profile),
+                 "--report-dir", str(tmp_path / "r")]) == 4
+    captured = capsys.readouterr()
+    assert captured.err.strip() == f"edtest: {profile}:1 name: missing key 'name'"
+    assert "run failed" not in captured.out and not list((tmp_path / "r").glob("*"))  # no run folder
+
+
 @pytest.mark.slow
 def test_a_plan_can_drive_one_cycle_without_preview_beside_its_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import json

@@ -341,6 +341,10 @@ def load_vehicle_file(path: str | Path) -> VehicleParts:
     """
     path = Path(path)
     vf = read_yaml(path, what="vehicle file")
+    if {"cycle", "checks"} & set(vf.data) and "vehicle" in vf.data:
+        raise PlanError("a test plan, not a vehicle file (a vehicle file holds vehicle:, "
+                        "conversion:, eds: and battery:; a plan names its vehicle file in its "
+                        "vehicle: key)", file=path)
     errors: list[PlanError] = []
     files: dict[str, Path] = {}
     _resolve_in_place(vf.data, vf.marks, ("eds", "efficiency_map_file"), "efficiency map file",

@@ -101,6 +101,14 @@ def test_vehicle_file_unpacks_for_the_demand_command() -> None:
     assert parts.battery is not None and parts.battery.max_discharge_current_a == 600.0
 
 
+def test_a_plan_given_as_a_vehicle_file_is_one_line() -> None:
+    with pytest.raises(PlanError) as err:
+        load_vehicle_file(PLANS / "ccbc_bus_quick.yaml")  # edtest demand --vehicle PLAN
+    assert str(err.value).startswith(f"{PLANS / 'ccbc_bus_quick.yaml'}: a test plan, not a "
+                                     "vehicle file")
+    assert "\n" not in str(err.value)
+
+
 # --- bad input: one line, file:line field: expected ..., got ... -----------------------------
 def test_negative_mass(plan_dir: Path) -> None:
     text = QUICK.replace("vehicle: vehicles/ccbc_bus.yaml",
