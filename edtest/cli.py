@@ -20,6 +20,7 @@ Exit codes: 0 success, 1 a check failed or the run was aborted, 2 bad command li
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -73,7 +74,10 @@ def _run(args: argparse.Namespace) -> int:
 
 def _conformance(args: argparse.Namespace) -> int:
     from edtest.conformance import conformance_of_spec
+    from edtest.fsutil import writable_dir_problem
 
+    if args.out and (problem := writable_dir_problem(Path(args.out).parent)):
+        raise InputError(f"--out {args.out}: {problem}")  # before the 15 s sequence, not after
     report = conformance_of_spec(args.bench, args.bench_profile, speed_rpm=args.speed_rpm,
                                  torque_nm=args.torque_nm)
     print(report.text())
@@ -140,10 +144,25 @@ def _plans(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _finite(text: str) -> float:
+    """An option's number: finite (``nan``, ``inf`` and words are refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text}")
+    return value
+
+
 def _positive(text: str) -> float:
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+    """An option's number: finite and > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text}")
     return value
 
 
@@ -182,8 +201,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("conformance", help="test a bench's devices against docs/can.md (real time)")
     p.add_argument("--bench", required=True, help="virtual (the shipped emulator) | can0 | <interface>:<channel>")
     p.add_argument("--bench-profile", default=None, help="bench profile YAML (default: the shipped DBC's)")
-    p.add_argument("--speed-rpm", type=float, default=300.0, help="dynamometer speed of the sequence (300)")
-    p.add_argument("--torque-nm", type=float, default=50.0, help="EDS torque of the sequence (50)")
+    p.add_argument("--speed-rpm", type=_finite, default=300.0, help="dynamometer speed of the sequence (300)")
+    p.add_argument("--torque-nm", type=_finite, default=50.0, help="EDS torque of the sequence (50)")
     p.add_argument("--out", default=None, help="also write the report as JSON to this file")
     p.set_defaults(func=_conformance)
 
@@ -225,9 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("fit-battery", help="R0 and RC pairs per SOC from an HPPC test (CSV)")
     p.add_argument("csv", help="HPPC record: time_s, current_a (+ = discharge), voltage_v")
     p.add_argument("--pairs", type=int, default=2, help="RC pairs, 1..3 (default 2)")
-    p.add_argument("--capacity-ah", type=float, required=True, help="pack capacity, Ah")
-    p.add_argument("--temp-c", type=float, default=25.0, help="test temperature, degC (default 25)")
-    p.add_argument("--max-pulse-s", type=float, default=60.0,
+    p.add_argument("--capacity-ah", type=_positive, required=True, help="pack capacity, Ah")
+    p.add_argument("--temp-c", type=_finite, default=25.0, help="test temperature, degC (default 25)")
+    p.add_argument("--max-pulse-s", type=_positive, default=60.0,
                    help="longest discharge that counts as a pulse, s (default 60)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead")
     p.set_defaults(func=_fit_battery)

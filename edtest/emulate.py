@@ -15,8 +15,9 @@ from pathlib import Path
 
 from edtest.bench.emulator import BenchEmulator
 from edtest.bench.profile import load_profile
-from edtest.errors import EdtestError
+from edtest.errors import EdtestError, InputError
 from edtest.params import TestSetup
+from edtest.plan.ranges import PLAUSIBLE
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -38,7 +39,10 @@ def main(argv: list[str] | None = None) -> int:
             from edtest.plan import load_plan
 
             setup = load_plan(Path(args.plan)).to_setup()
-        if args.dt:
+        if args.dt is not None:
+            lo, hi, _ = PLAUSIBLE["step_s"]  # the range a plan's control.step_s has
+            if not lo <= args.dt <= hi:  # (NaN is in no range)
+                raise InputError(f"--dt: expected a plant tick {lo:g} .. {hi:g} s, got {args.dt:g}")
             setup = replace(setup, control=replace(setup.control, dt_s=args.dt))
         profile = load_profile(args.profile)
         emulator = BenchEmulator(setup, open_bus(args.bench, bitrate=profile.bitrate), profile)

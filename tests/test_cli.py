@@ -129,3 +129,30 @@ def test_a_reader_that_goes_away_ends_the_listing_without_a_traceback() -> None:
         os.close(write)
     assert done.returncode == 141, done.stderr
     assert done.stderr == ""
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["run", "p.yaml", "--flush-s", "inf"], "argument --flush-s: expected a finite number > 0, got inf"),
+    (["run", "p.yaml", "--flush-s", "soon"], "argument --flush-s: expected a finite number > 0, got soon"),
+    (["conformance", "--speed-rpm", "nan"], "argument --speed-rpm: expected a finite number, got nan"),
+    (["conformance", "--torque-nm=-inf"], "argument --torque-nm: expected a finite number, got -inf"),
+    (["fit-battery", "h.csv", "--capacity-ah", "-1"],
+     "argument --capacity-ah: expected a finite number > 0, got -1"),
+    (["fit-battery", "h.csv", "--capacity-ah", "1", "--max-pulse-s", "inf"],
+     "argument --max-pulse-s: expected a finite number > 0, got inf"),
+])
+def test_a_non_finite_or_out_of_range_option_is_one_usage_line(
+        argv: list[str], message: str, capsys: pytest.CaptureFixture[str]) -> None:
+    # (--speed-rpm nan was a traceback; --flush-s inf was taken: never an fsync)
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.rstrip().endswith(message)
+
+
+def test_conformance_with_an_unwritable_out_is_refused_before_the_sequence(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "file").write_text("x")
+    out = tmp_path / "file" / "report.json"  # its folder is a file
+    assert main(["conformance", "--bench", "virtual", "--out", str(out)]) == 4
+    assert capsys.readouterr().err.startswith(f"edtest: --out {out}: ")

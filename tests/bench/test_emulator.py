@@ -127,6 +127,14 @@ def test_command_line_bad_bench_is_one_line_and_exit_4(capsys: pytest.CaptureFix
     assert err.count("\n") == 1
 
 
+@pytest.mark.parametrize("dt", ["-1", "nan", "0", "1"])
+def test_command_line_bad_tick_is_one_line_and_exit_4(dt: str, capsys: pytest.CaptureFixture) -> None:
+    # -1 ticked at -1000 ms, nan was a traceback, 0 was taken as "the plan's"
+    assert main(["--bench", "virtual:edtest-bad-dt", "--dt", dt]) == 4
+    err = capsys.readouterr().err
+    assert err == f"edtest.emulate: --dt: expected a plant tick 0.0001 .. 0.1 s, got {float(dt):g}\n"
+
+
 #: How long the emulator may take to stop after Ctrl-C, s (generous: the machine may be loaded).
 STOP_TIMEOUT_S = 120.0
 
