@@ -86,7 +86,7 @@ def pytest_configure(config: pytest.Config) -> None:
     errors: list[str] = []
     warnings: list[str] = []
     base = Path(config.invocation_params.dir)
-    for text in _plan_files(wanted, base):
+    for text in _plan_files(wanted, base, errors):
         path = resolve_plan_path(text, base)  # a bare name: testplans/<name> (design card)
         shown = Path(text) if path == base / text else path  # messages name it as the user did
         if not path.is_file():
@@ -126,13 +126,17 @@ def pytest_configure(config: pytest.Config) -> None:
             config.args = plan_args
 
 
-def _plan_files(wanted: list[str], base: Path) -> list[str]:
-    """``--testplan`` values with each folder replaced by the ``*.yaml`` plans directly in it."""
+def _plan_files(wanted: list[str], base: Path, errors: list[str]) -> list[str]:
+    """``--testplan`` values with each folder replaced by the ``*.yaml`` plans directly in it
+    (a folder without one is an error in ``errors``: not a reason to run the whole testpaths)."""
     out: list[str] = []
     for text in wanted:
         folder = Path(text) if Path(text).is_absolute() else base / text
         if folder.is_dir():
-            out += [str(Path(text) / p.name) for p in sorted(folder.glob("*.yaml"))]
+            found = [str(Path(text) / p.name) for p in sorted(folder.glob("*.yaml"))]
+            if not found:
+                errors.append(f"--testplan {text}: no *.yaml plan in this folder ({folder})")
+            out += found
         else:
             out.append(text)
     return out

@@ -345,6 +345,13 @@ def test_missing_testplan_path_is_a_usage_error(pytester: pytest.Pytester) -> No
     assert f"ERROR: --testplan plans/nothere.yaml: file not found ({pytester.path / 'plans' / 'nothere.yaml'})" in err
 
 
+def test_a_testplan_folder_without_plans_is_a_usage_error(pytester: pytest.Pytester) -> None:
+    # (it ran the whole testpaths suite instead)
+    (pytester.path / "empty").mkdir()
+    err = usage_error(pytester, "--testplan", "empty")
+    assert f"ERROR: --testplan empty: no *.yaml plan in this folder ({pytester.path / 'empty'})" in err
+
+
 def test_unknown_bench_interface_is_a_usage_error(pytester: pytest.Pytester, plans: Path) -> None:
     write_plan(plans)
     err = usage_error(pytester, "--testplan", "plan.yaml", "--bench", "nosuchbus:0")
