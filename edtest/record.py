@@ -117,22 +117,26 @@ DERIVED_FROM: dict[str, tuple[str, ...]] = {
 }
 
 
-def blank_unmeasured(data: np.ndarray | ChannelFiles, unmeasured: Mapping[str, Any]) -> list[str]:
-    """Make the recorded channels of quantities the bench never measured NaN (and the channels
-    computed from them, :data:`DERIVED_FROM`); returns their names.
+def blank_unmeasured(data: np.ndarray | ChannelFiles, unmeasured: Mapping[str, Any],
+                     from_row: int = 0) -> list[str]:
+    """Make the recorded channels of quantities the bench never measured NaN from row
+    ``from_row`` on (and the channels computed from them, :data:`DERIVED_FROM`); returns their
+    names.
 
-    A CAN bench that received no frame of a feedback message in the whole run
+    A CAN bench that received no frame of a feedback message in its session
     (``extras["unmeasured"]``: quantity -> its messages) has recorded the zeros its measurement
-    vector starts with: no reading, and a limit check must not find them inside its limit.
+    vector starts with: no reading, and a limit check must not find them inside its limit. The
+    rows before ``from_row`` (a resumed run's earlier sessions, another bench connection) keep
+    what was measured then.
     """
     names = sorted({d for name in unmeasured for d in (name, *DERIVED_FROM.get(name, ()))})
     cols = [CHANNEL_INDEX[n] for n in names if n in CHANNEL_INDEX]
     if not cols:
         return []
     if isinstance(data, ChannelFiles):
-        data.blank(cols)
+        data.blank(cols, from_row)
     else:
-        data[:, cols] = np.nan
+        data[max(from_row, 0):, cols] = np.nan
     return names
 
 

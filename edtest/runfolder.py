@@ -136,7 +136,7 @@ def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
         extras["incomplete"] = {"rows": int(data.shape[0]), "last_batch_whole": whole}
     elif end is not None and end.get("unmeasured"):  # quantities the bench never sent: NaN
         extras["unmeasured"] = end["unmeasured"]
-        blank_unmeasured(data, extras["unmeasured"])
+        blank_unmeasured(data, extras["unmeasured"], int(end.get("unmeasured_from_row", 0)))
     return plan, RunRecord(setup=setup, data=data, dt_s=dt, stop=stop, cycles_completed=done,
                            meta=meta, extras=extras)
 

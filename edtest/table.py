@@ -135,16 +135,17 @@ class ChannelFiles:
         self.n_rows = int(self._first[-1])
         self._before = np.cumsum([0] + [d.itemsize for d in dtypes])  # bytes per row before c
         self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
-        self._blank: frozenset[int] = frozenset()
+        self._blank: dict[int, int] = {}  # channel -> the first row read as NaN
 
-    def blank(self, cols: Iterable[int]) -> None:
-        """Read channels ``cols`` as NaN from now on (float channels only): a quantity the bench
-        never measured is not the zeros its rows hold (:func:`edtest.record.blank_unmeasured`)."""
-        cols = frozenset(range(N_CHANNELS)[c] for c in cols)
-        if any(self.dtypes[c].kind != "f" for c in cols):
+    def blank(self, cols: Iterable[int], from_row: int = 0) -> None:
+        """Read channels ``cols`` as NaN from row ``from_row`` on (float channels only): a
+        quantity the bench never measured is not the zeros its rows hold
+        (:func:`edtest.record.blank_unmeasured`)."""
+        wanted = [range(N_CHANNELS)[c] for c in cols]
+        if any(self.dtypes[c].kind != "f" for c in wanted):
             raise ValueError("only float channels can be blanked")
-        self._blank = self._blank | cols
-        for c in cols:
+        for c in wanted:
+            self._blank[c] = min(self._blank.get(c, from_row), max(from_row, 0))
             self._cache.pop(c, None)
 
     @property
@@ -160,7 +161,8 @@ class ChannelFiles:
         out = np.empty(max(stop - start, 0), dtype=dt)
         if not out.size:
             return out
-        if col in self._blank:
+        blank_from = self._blank.get(col)
+        if blank_from is not None and blank_from <= start:
             out.fill(np.nan)
             return out
         fd = self._file.fileno()
@@ -171,6 +173,8 @@ class ChannelFiles:
             channel_at = blk.offset + blk.rows * int(self._before[col])
             _pread_into(fd, out[a - start:b - start], channel_at + (a - first) * dt.itemsize)
             k += 1
+        if blank_from is not None and blank_from < stop:
+            out[blank_from - start:] = np.nan
         return out
 
     def raw(self, col: int, start: int, stop: int) -> np.ndarray:
@@ -265,7 +269,7 @@ class ChannelFiles:
     def head(self, n_rows: int) -> ChannelFiles:
         """The first ``n_rows`` rows (the same file, read no further)."""
         head = ChannelFiles(self._file, self.dtypes, _first_rows(self._blocks, n_rows))
-        head._blank = self._blank
+        head._blank = dict(self._blank)
         return head
 
     def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:

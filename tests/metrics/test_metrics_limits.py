@@ -78,3 +78,24 @@ def test_unmeasured_quantities_are_blanked_with_what_is_computed_from_them(tmp_p
             assert np.isnan(values).all() == (name in blanked), name
     assert np.isnan(files.raw(CHANNEL_INDEX["dc_current_a"], 0, 4)).all()  # what the data files read
     assert blank_unmeasured(rows, {}) == []
+
+
+def test_a_resumed_run_keeps_what_its_earlier_sessions_measured(tmp_path):
+    # the bench of the resumed session sent no EdsTemp: only its own rows (from row 2) are NaN
+    from edtest.record import blank_unmeasured
+    from edtest.signals import CHANNEL_INDEX, N_CHANNELS
+    from edtest.table import ChannelWriter
+
+    col = CHANNEL_INDEX["winding_temp_c"]
+    rows = np.full((5, N_CHANNELS), 60.0)
+    blank_unmeasured(rows, {"winding_temp_c": ["EdsTemp"]}, from_row=2)
+    writer = ChannelWriter(tmp_path, [np.dtype(np.float32)] * N_CHANNELS)
+    writer.append_columns(list(np.full((N_CHANNELS, 3), 60.0)))
+    writer.append_columns(list(np.full((N_CHANNELS, 2), 60.0)))  # a second block
+    files = writer.finish()
+    blank_unmeasured(files, {"winding_temp_c": ["EdsTemp"]}, from_row=2)
+    expected = [60.0, 60.0, math.nan, math.nan, math.nan]
+    for values in (rows[:, col], files[:, col], files.column(col), files.raw(col, 0, 5),
+                   np.concatenate([files.raw(col, 0, 1), files.raw(col, 1, 3), files.raw(col, 3, 5)])):
+        np.testing.assert_array_equal(np.asarray(values, dtype=np.float64), expected)
+    assert peaks(make_record(5, winding_temp_c=rows[:, col])).winding_temp_c != 60.0  # NaN: fails
