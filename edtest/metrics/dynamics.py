@@ -37,6 +37,7 @@ from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
 from edtest.constants import MS_PER_S, PCT_PER_UNIT
 from edtest.metrics._arrays import BLOCK_ROWS, Columns, block_reader, halo_blocks, window_samples
+from edtest.metrics.metric import positive_part
 from edtest.record import RunRecord
 from edtest.signals import COL_CMD_TORQUE_NM, COL_MEAS_TORQUE_NM
 
@@ -129,7 +130,7 @@ def step_response(
     frac = (meas_torque_nm[:end] - lo) / change
     t10 = max(_crossing_s(time_s, frac, s, 0.1), t_step)
     t90 = max(_crossing_s(time_s, frac, s, 0.9), t_step)
-    overshoot = max(0.0, float(frac[s:].max()) - 1.0) * PCT_PER_UNIT
+    overshoot = positive_part(float(frac[s:].max()) - 1.0) * PCT_PER_UNIT
     reason = "" if not math.isnan(t90) else (
         f"measured torque never reached 90 % of the {lo:g} -> {hi:g} N*m step"
     )

@@ -14,6 +14,7 @@ import numpy as np
 
 from edtest.constants import RPM_PER_RADPS, W_PER_KW
 from edtest.metrics._arrays import BLOCK_ROWS, Columns, block_reader, column
+from edtest.metrics.metric import positive_part
 from edtest.record import RunRecord
 from edtest.signals import (
     COL_DC_CURRENT_A,
@@ -101,22 +102,17 @@ def peaks(record: RunRecord, columns: Columns | None = None) -> Peaks:
     return Peaks(
         winding_temp_c=lo_hi(COL_WINDING_TEMP_C)[1],
         inverter_temp_c=lo_hi(COL_INVERTER_TEMP_C)[1],
-        discharge_current_a=_positive(i_hi),
-        charge_current_a=_positive(-i_lo),
+        discharge_current_a=positive_part(i_hi),
+        charge_current_a=positive_part(-i_lo),
         min_dc_voltage_v=u_lo,
         max_dc_voltage_v=u_hi,
-        discharge_power_kw=_positive(p_hi) / W_PER_KW,
-        regen_power_kw=_positive(-p_lo) / W_PER_KW,
-        mech_power_kw=_positive(float(np.max(power)) / RPM_PER_RADPS) / W_PER_KW,
+        discharge_power_kw=positive_part(p_hi) / W_PER_KW,
+        regen_power_kw=positive_part(-p_lo) / W_PER_KW,
+        mech_power_kw=positive_part(float(np.max(power)) / RPM_PER_RADPS) / W_PER_KW,
         max_speed_rpm=n_hi,
         max_torque_nm=t_hi,
         min_torque_nm=t_lo,
     )
-
-
-def _positive(value: float) -> float:
-    """``max(0, value)``, NaN kept (Python's ``max(0.0, nan)`` is 0.0: a NaN would pass)."""
-    return value if math.isnan(value) else max(0.0, value)
 
 
 def within(value: float, low: float | None = None, high: float | None = None) -> bool:

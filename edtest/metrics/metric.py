@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+
+def positive_part(value: float) -> float:
+    """``max(0, value)`` with a NaN kept: Python's ``max(0.0, nan)`` is 0.0, and a NaN turned
+    into 0 would be inside every upper limit."""
+    return value if math.isnan(value) else max(0.0, value)
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,12 @@ def test_first_order_response_t90_is_tau_ln_10_within_one_sample():
     assert r.overshoot_pct == 0.0
 
 
+def test_a_nan_in_the_measured_step_is_no_overshoot_of_zero():
+    t, cmd, meas = _first_order_step()
+    meas[150] = math.nan  # a sample the bench did not deliver
+    assert math.isnan(step_response(t, cmd, meas).overshoot_pct)  # max(0, nan) was 0.0
+
+
 def test_a_loop_delay_adds_to_t90_and_a_step_back_is_ignored():
     plain = step_response(*_first_order_step())
     delayed = step_response(*_first_order_step(delay_s=0.02, back_at_s=1.5))
