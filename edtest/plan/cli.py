@@ -36,6 +36,13 @@ def validate_command(path: str | Path, *, out: TextIO | None = None, err: TextIO
         for line in str(error).splitlines():
             print(line, file=err)
         return 4
+    from edtest.plan.envelope import plan_findings
+
+    findings = plan_findings(plan)  # the demand against the envelopes: errors refuse the plan
+    for finding in findings:
+        print(finding.format(), file=err)
+    if any(f.severity == "error" for f in findings):
+        return 4
     if plan.kind == "characterisation":
         from edtest.plan.characterisation import describe
 
@@ -44,13 +51,6 @@ def validate_command(path: str | Path, *, out: TextIO | None = None, err: TextIO
         print("\n".join([f"  {plan.title}", *describe(plan), f"  {len(plan.checks)} check(s):"]
                         + [f"    {c.name:28s} {c.type}" for c in plan.checks]), file=out)
         return 0
-    from edtest.plan.envelope import plan_findings
-
-    findings = plan_findings(plan)  # the demand against the envelopes: errors refuse the plan
-    for finding in findings:
-        print(finding.format(), file=err)
-    if any(f.severity == "error" for f in findings):
-        return 4
     setup = plan.to_setup()
     cycle = plan.cycle.name or plan.cycle.path
     stop = [f"SOC <= {plan.termination.soc_threshold_pct:g} %"]

@@ -76,16 +76,21 @@ def setup_findings(setup: TestSetup, place: Place, eds_at: PathKey = ("eds",)) -
 def plan_findings(plan: Any) -> list[Finding]:
     """Every envelope finding of a loaded cycle plan, for each of its drive systems.
 
-    A characterisation plan has no cycle: no findings. A comparison plan's systems are checked
-    one by one; a finding they share (the dyno, the battery) is given once.
+    A characterisation plan has no cycle: its set-point speeds are checked against the EDS, the
+    limit monitor and the dynamometer (:func:`characterisation_findings`). A comparison plan's
+    systems are checked one by one; a finding they share (the dyno, the battery) is given once.
     """
-    if getattr(plan, "kind", "cycle") != "cycle":
+    kind = getattr(plan, "kind", "cycle")
+    if kind not in ("cycle", "characterisation"):
         return []
     marks, file = plan.source.marks, str(plan.path)
 
     def place(path: PathKey) -> tuple[str, int | None]:
         where = marks.value(tuple(path))
         return (where.file, where.line) if where else (file, None)
+
+    if kind == "characterisation":
+        return characterisation_findings(plan, place)
 
     systems: list[tuple[str | None, PathKey]] = [(None, ("eds",))]
     if plan.systems:
@@ -98,6 +103,37 @@ def plan_findings(plan: Any) -> list[Finding]:
             found = [Finding("error", dotted(eds_at), f"cannot compute the demand: {error}", file)]
         out += [f for f in found if f not in out]
     return sorted(out, key=lambda f: f.severity != "error")
+
+
+def characterisation_findings(plan: Any, place: Place) -> list[Finding]:
+    """A characterisation plan's set-point speeds above the EDS's maximum speed, the limit
+    monitor's or the dynamometer's: errors (such a grid point drives the bench into its
+    over-speed limit instead of measuring; points above the envelope's torque are skipped, not
+    those above its speed)."""
+    c = plan.characterisation
+    ceilings = sorted([
+        (float(plan.eds.max_speed_rpm), "eds.max_speed_rpm", "the EDS gives"),
+        (float(plan.limits.max_speed_rpm), "limits.max_speed_rpm",
+         "the limit monitor stops the run above"),
+        (float(plan.plant.dyno.max_speed_rpm), "plant.dyno.max_speed_rpm", "the dynamometer gives"),
+    ])
+    limit, name, gives = ceilings[0]
+    asked: list[tuple[PathKey, float]] = [
+        (("characterisation", "map", "speeds_rpm"), max(c.map.speeds_rpm)),
+        (("characterisation", "thermal", "precondition_speed_rpm"), c.thermal.precondition_speed_rpm),
+        (("characterisation", "thermal", "cool_down_speed_rpm"), c.thermal.cool_down_speed_rpm),
+    ]
+    if c.external is not None:
+        asked.append((("characterisation", "external", "speeds_rpm"), max(c.external.speeds_rpm)))
+    if c.continuous is not None:
+        asked.append((("characterisation", "continuous", "speed_rpm"), c.continuous.speed_rpm))
+    out = []
+    for path, speed in asked:
+        if speed > limit:
+            where, line = place(path)
+            out.append(Finding("error", dotted(path), f"the plan asks for {speed:g} rpm, {gives} "
+                               f"{limit:g} rpm ({name})", where, line))
+    return out
 
 
 def refuse_errors(findings: list[Finding]) -> list[Finding]:

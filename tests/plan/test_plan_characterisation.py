@@ -89,3 +89,25 @@ def test_validate_prints_the_characterisation(capsys: pytest.CaptureFixture[str]
     out = capsys.readouterr().out
     assert "valid characterisation plan 'bus_eds_map'" in out
     assert "grid 14 speeds x 14 fractions of the envelope" in out
+
+
+def test_a_set_point_speed_above_the_eds_or_the_limit_is_refused_before_the_run(
+        plan_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # (it ran until the over-speed limit tripped at 3614 rpm, 293 s into the external curve)
+    from edtest.plan.envelope import plan_findings
+
+    assert plan_findings(load_plan(PLANS / "bus_eds_map.yaml")) == []  # the shipped grid: 3500
+    external = "    speeds_rpm: [250, 500, 750, 1000, 1500, 2000, 2500, 3000, 3400]"
+    assert external in MAP
+    text = MAP.replace(external, "    speeds_rpm: [250, 500, 9000]").replace(
+        "max_speed_rpm: 3600 ", "max_speed_rpm: 3450 ")
+    path = write(plan_dir, text)
+    assert validate_command(path) == 4
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        f"{path}:{line_of(text, 'speeds_rpm: [250, 500, 750')} characterisation.map.speeds_rpm: "
+        "the plan asks for 3500 rpm, the limit monitor stops the run above 3450 rpm "
+        "(limits.max_speed_rpm)",
+        f"{path}:{line_of(text, 'speeds_rpm: [250, 500, 9000]')} "
+        "characterisation.external.speeds_rpm: the plan asks for 9000 rpm, the limit monitor "
+        "stops the run above 3450 rpm (limits.max_speed_rpm)"]
