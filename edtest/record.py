@@ -8,7 +8,6 @@ when a run stops early (a limit, a lost CAN message, Ctrl-C).
 from __future__ import annotations
 
 import enum
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -107,37 +106,6 @@ class StopReason:
     def aborted(self) -> bool:
         """True when the run did not end normally (the report says ABORTED)."""
         return not self.code.completed
-
-
-#: Recorded channels computed from a measured one (``blank_unmeasured`` blanks them with it).
-DERIVED_FROM: dict[str, tuple[str, ...]] = {
-    "meas_speed_rpm": ("meas_speed_kmh",),
-    "dc_voltage_v": ("dc_power_w",),
-    "dc_current_a": ("dc_power_w",),
-}
-
-
-def blank_unmeasured(data: np.ndarray | ChannelFiles, unmeasured: Mapping[str, Any],
-                     from_row: int = 0) -> list[str]:
-    """Make the recorded channels of quantities the bench never measured NaN from row
-    ``from_row`` on (and the channels computed from them, :data:`DERIVED_FROM`); returns their
-    names.
-
-    A CAN bench that received no frame of a feedback message in its session
-    (``extras["unmeasured"]``: quantity -> its messages) has recorded the zeros its measurement
-    vector starts with: no reading, and a limit check must not find them inside its limit. The
-    rows before ``from_row`` (a resumed run's earlier sessions, another bench connection) keep
-    what was measured then.
-    """
-    names = sorted({d for name in unmeasured for d in (name, *DERIVED_FROM.get(name, ()))})
-    cols = [CHANNEL_INDEX[n] for n in names if n in CHANNEL_INDEX]
-    if not cols:
-        return []
-    if isinstance(data, ChannelFiles):
-        data.blank(cols, from_row)
-    else:
-        data[max(from_row, 0):, cols] = np.nan
-    return names
 
 
 @dataclass

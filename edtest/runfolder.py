@@ -19,7 +19,7 @@ import numpy as np
 
 from edtest.errors import EdtestError, InputError
 from edtest.livefolder import finished
-from edtest.record import STOP_TEXT, RunRecord, StopCode, StopReason, blank_unmeasured
+from edtest.record import STOP_TEXT, RunRecord, StopCode, StopReason
 from edtest.run import journal as jr
 from edtest.run.stream import (
     FLUSH_S,
@@ -134,9 +134,8 @@ def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
                                  for k, v in ts["extras"].items()}
     if not ends_after_resume:
         extras["incomplete"] = {"rows": int(data.shape[0]), "last_batch_whole": whole}
-    elif end is not None and end.get("unmeasured"):  # quantities the bench never sent: NaN
+    elif end is not None and end.get("unmeasured"):  # quantities the bench never sent (NaN)
         extras["unmeasured"] = end["unmeasured"]
-        blank_unmeasured(data, extras["unmeasured"], int(end.get("unmeasured_from_row", 0)))
     return plan, RunRecord(setup=setup, data=data, dt_s=dt, stop=stop, cycles_completed=done,
                            meta=meta, extras=extras)
 

@@ -135,18 +135,6 @@ class ChannelFiles:
         self.n_rows = int(self._first[-1])
         self._before = np.cumsum([0] + [d.itemsize for d in dtypes])  # bytes per row before c
         self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
-        self._blank: dict[int, int] = {}  # channel -> the first row read as NaN
-
-    def blank(self, cols: Iterable[int], from_row: int = 0) -> None:
-        """Read channels ``cols`` as NaN from row ``from_row`` on (float channels only): a
-        quantity the bench never measured is not the zeros its rows hold
-        (:func:`edtest.record.blank_unmeasured`)."""
-        wanted = [range(N_CHANNELS)[c] for c in cols]
-        if any(self.dtypes[c].kind != "f" for c in wanted):
-            raise ValueError("only float channels can be blanked")
-        for c in wanted:
-            self._blank[c] = min(self._blank.get(c, from_row), max(from_row, 0))
-            self._cache.pop(c, None)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -161,10 +149,6 @@ class ChannelFiles:
         out = np.empty(max(stop - start, 0), dtype=dt)
         if not out.size:
             return out
-        blank_from = self._blank.get(col)
-        if blank_from is not None and blank_from <= start:
-            out.fill(np.nan)
-            return out
         fd = self._file.fileno()
         k = int(np.searchsorted(self._first, start, side="right")) - 1
         while k < len(self._blocks) and self._first[k] < stop:
@@ -173,8 +157,6 @@ class ChannelFiles:
             channel_at = blk.offset + blk.rows * int(self._before[col])
             _pread_into(fd, out[a - start:b - start], channel_at + (a - first) * dt.itemsize)
             k += 1
-        if blank_from is not None and blank_from < stop:
-            out[blank_from - start:] = np.nan
         return out
 
     def raw(self, col: int, start: int, stop: int) -> np.ndarray:
@@ -268,9 +250,7 @@ class ChannelFiles:
 
     def head(self, n_rows: int) -> ChannelFiles:
         """The first ``n_rows`` rows (the same file, read no further)."""
-        head = ChannelFiles(self._file, self.dtypes, _first_rows(self._blocks, n_rows))
-        head._blank = dict(self._blank)
-        return head
+        return ChannelFiles(self._file, self.dtypes, _first_rows(self._blocks, n_rows))
 
     def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
         """The whole [n_rows, N_CHANNELS] float64 array (every channel in memory)."""

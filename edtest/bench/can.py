@@ -165,7 +165,7 @@ class CanBench(CanStartup):
             out["loop_stalls"] = {"n": len(self._stalls), "max_s": max(self._stalls, default=0.0)}
         out["feedback_period_s"] = self.supervisor.periods()
         unmeasured = self.supervisor.unmeasured()
-        if unmeasured:  # the record's channels of these are blanked (edtest.run.runner)
+        if unmeasured:  # their channels hold NaN (Supervisor: unknown until a frame brings them)
             out["unmeasured"] = unmeasured
         out["feedback_period_tolerance_pct"] = self.setup.limits.feedback_period_tolerance_pct
         if self._bsim_ready_s is not None:

@@ -166,6 +166,11 @@ class Supervisor:
         self.periods_s = {c.name: c.cycle_time_s for c in feedback} | (periods_s or {})
         self.streams = {_key(c.frame_id, c.is_extended_id): _Stream(c, 0.0) for c in feedback}
         self.meas = new_measurement()
+        # a measured quantity is unknown until a frame brings it: NaN, never the vector's zero
+        # (a bench that never answered is not at standstill at 0 degC; the safe stop cannot
+        # confirm standstill without a reading and escalates; the record holds no reading)
+        for index in MEAS_OF.values():
+            self.meas[index] = math.nan
         self.fault: Fault | None = None
         self.values: dict[str, object] = {}
         self._mismatch_since: dict[str, float] = {}

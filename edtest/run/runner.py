@@ -36,7 +36,7 @@ from edtest.control.preview import (
 from edtest.control.system import ControlSystem, make_control
 from edtest.cycles import load_cycle
 from edtest.params import Termination, TestSetup
-from edtest.record import RecordData, RunRecord, StopCode, StopReason, blank_unmeasured
+from edtest.record import RecordData, RunRecord, StopCode, StopReason
 from edtest.run.block import demand_block, run_phase
 from edtest.run.identify import identify_latency, with_identified
 from edtest.run.loop import Progress, Recording, StreamedRecording, drive_cycles, initial_recording
@@ -250,16 +250,12 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
     if stop.aborted:
         bench.safe_stop(stop.message)
     extras.update(bench.extras())
-    # this bench connection's rows: after a resume's earlier sessions (unless it stopped before
-    # the cycles: then the record is that phase's rows alone)
-    unmeasured_from = resume.rows.shape[0] if resume is not None and stop_early is None else 0
     stop = _with_bench_fault(stop, extras)
     if stream is not None:
         stream.note({"kind": "end", "code": stop.code.name, "message": stop.message,
                      "time_s": stop.time_s, "cycle_index": stop.cycle_index,
                      "cycles_completed": done, "wall_s": wall,
-                     "unmeasured": extras.get("unmeasured") or {},
-                     "unmeasured_from_row": unmeasured_from})
+                     "unmeasured": extras.get("unmeasured") or {}})
     record_meta["wall_s"] = wall
     if data is None:  # streamed: the record reads its channels back from the run folder
         assert stream is not None
@@ -267,7 +263,6 @@ def run_test(setup: TestSetup, bench: Bench, *, meta: dict[str, Any] | None = No
         if failed:
             extras["stream_error"] = failed
         data, _ = unpack_recording(stream.folder)
-    blank_unmeasured(data, extras.get("unmeasured") or {}, unmeasured_from)
     return RunRecord(setup=setup, data=data, dt_s=setup.control.dt_s, stop=stop,
                      cycles_completed=done, meta=record_meta, extras=extras)
 

@@ -289,8 +289,16 @@ def test_a_bench_that_never_answers_is_named_at_the_start_real_time() -> None:
     assert int(meas[MEAS_FAULT_BITS]) == FAULT_COMM_TIMEOUT
     assert bench.fault.message == ("no DynoFb, EdsFb, EdsDcLink, EdsTemp, BsimFb within 1 s of the start (startup.wait_s): "
                                    "is the bench powered and on this bus?")
+    # nothing was measured: every measured quantity is unknown (NaN), not the vector's zero
+    assert all(math.isnan(meas[i]) for i in (MEAS_SPEED_RPM, MEAS_TORQUE_NM, MEAS_DC_VOLTAGE_V,
+                                             MEAS_DC_CURRENT_A, MEAS_WINDING_TEMP_C,
+                                             MEAS_INVERTER_TEMP_C))
     extras = bench.extras()
-    # nothing was measured, and the record says so; the battery simulator never came on
+    # so the safe stop cannot confirm standstill (it did from the zeros: "standstill, 0.0 rpm
+    # measured"), and escalates
+    assert extras["safe_stop"]["outcome"] == "emergency stop, standstill not confirmed"
+    assert extras["safe_stop"]["start"]["speed_rpm"] is None
+    # the record names what was never measured; the battery simulator never came on
     assert extras["unmeasured"] == {"meas_speed_rpm": ["DynoFb"], "meas_torque_nm": ["DynoFb"],
                                     "winding_temp_c": ["EdsTemp"], "inverter_temp_c": ["EdsTemp"],
                                     "dc_voltage_v": ["BsimFb"], "dc_current_a": ["BsimFb"]}

@@ -119,7 +119,7 @@ def test_29_bit_frames_with_the_numbers_of_11_bit_messages_are_not_taken_as_them
         heard = {s.codec.name: s.frames for s in bench.supervisor.streams.values()}
         bsim_mode, device_volts = devices.dev["bsim"].mode, devices.volts
     assert bsim_mode == "emulation" and device_volts > 600.0  # the BSIM is on ...
-    assert meas_volts == 0.0 and set(heard.values()) == {0}  # ... edtest heard none of its 29-bit frames
+    assert np.isnan(meas_volts) and set(heard.values()) == {0}  # ... edtest heard none of its 29-bit frames (no reading)
     assert fault.bit == FAULT_COMM_TIMEOUT and "no DynoFb (0x200) for 0.110 s" in fault.message
 
 
