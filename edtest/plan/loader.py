@@ -224,8 +224,7 @@ def _prepare(path: Path, overrides: tuple[dict[str, Any], Marks] | None = None
              ) -> tuple[dict[str, Any], PlanSource, list[PlanError]]:
     """Read a plan, merge its vehicle file and systems, resolve files, validate its checks."""
     plan_file = read_yaml(path, what="plan")
-    top = set(plan_file.data)
-    if {"plan", "parameters"} <= top and not {"vehicle", "cycle"} & top:
+    if plan_file.kind == "sweep file":
         raise PlanError("a sweep file, not a test plan (it varies the parameters: of its base "
                         "plan:); run it with edtest sweep, or run its base plan", file=path)
     files: dict[str, Path] = {}
@@ -341,7 +340,7 @@ def load_vehicle_file(path: str | Path) -> VehicleParts:
     """
     path = Path(path)
     vf = read_yaml(path, what="vehicle file")
-    if {"cycle", "checks"} & set(vf.data) and "vehicle" in vf.data:
+    if vf.kind == "test plan":
         raise PlanError("a test plan, not a vehicle file (a vehicle file holds vehicle:, "
                         "conversion:, eds: and battery:; a plan names its vehicle file in its "
                         "vehicle: key)", file=path)

@@ -87,6 +87,19 @@ class YamlFile:
     text: str
     sha256: str
 
+    @property
+    def kind(self) -> str | None:
+        """What the top-level keys say the file is: ``"sweep file"`` (a base ``plan:`` and the
+        ``parameters:`` it varies, no ``vehicle:`` or ``cycle:``), ``"test plan"`` (a section only
+        a plan has: ``cycle:``, ``checks:`` or ``characterisation:``), else None (a vehicle file
+        has neither); for the loader given the wrong kind of file to say so in one line."""
+        top = set(self.data)  # (read_yaml: a mapping)
+        if {"plan", "parameters"} <= top and not {"vehicle", "cycle"} & top:
+            return "sweep file"
+        if {"cycle", "checks", "characterisation"} & top:
+            return "test plan"
+        return None
+
 
 def read_yaml(path: Path, *, what: str = "plan") -> YamlFile:
     """Read a YAML file, keeping the line of every key and value.

@@ -179,7 +179,7 @@ def load_sweep(path: str | Path) -> Sweep:
     path = Path(path)
     yf = read_yaml(path, what="sweep file")
     data, marks = yf.data, yf.marks
-    if "parameters" not in data and "plan" not in data and {"vehicle", "cycle"} & set(data):
+    if yf.kind == "test plan":
         raise PlanError("a test plan, not a sweep file (a sweep file names its base plan: and the "
                         "parameters: it varies, docs/sweep.md); run a plan with edtest run or "
                         "pytest --testplan", file=path)
