@@ -144,12 +144,17 @@ def _plans(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _number(text: str) -> float:
+    """An option's text as a float (NaN for a word: refused as not finite)."""
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
+
+
 def _finite(text: str) -> float:
     """An option's number: finite (``nan``, ``inf`` and words are refused)."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
+    value = _number(text)
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"expected a finite number, got {text}")
     return value
@@ -157,10 +162,7 @@ def _finite(text: str) -> float:
 
 def _positive(text: str) -> float:
     """An option's number: finite and > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
+    value = _number(text)
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text}")
     return value
