@@ -325,7 +325,7 @@ class Supervisor:
     def unmeasured(self) -> dict[str, list[str]]:
         """The measured quantities (:data:`MEAS_OF` names) that no frame brought in the whole
         run, each with the feedback messages that carry it: their values in the measurement
-        vector are its zero start, never a reading."""
+        vector are still the NaN they start as, never a reading."""
         carriers: dict[str, list[str]] = {}
         received: set[str] = set()
         for s in self.streams.values():

@@ -169,13 +169,13 @@ def on_tester_clock(trace: Trace) -> None:
     frames = [f for f in trace.frames if f.stamp_s > 0.0 and math.isfinite(f.stamp_s)]
     if not frames:
         return
-    overall = min(f.rx_s - f.stamp_s for f in frames)
     windows = sorted(trace.phases.values())
-    offsets = []
-    for t0, t1 in windows:
-        lags = [f.rx_s - f.stamp_s for f in frames if t0 <= f.rx_s < t1]
-        offsets.append(min(lags) if lags else overall)
-    for f in frames:
-        i = next((k for k, (t0, t1) in enumerate(windows) if t0 <= f.rx_s < t1), None)
-        t = f.stamp_s + (overall if i is None else offsets[i])
+    phase_of = [next((k for k, (t0, t1) in enumerate(windows) if t0 <= f.rx_s < t1), None)
+                for f in frames]  # each frame's phase (None: outside every phase)
+    offsets: dict[int | None, float] = {}
+    for f, k in zip(frames, phase_of, strict=True):
+        offsets[k] = min(offsets.get(k, math.inf), f.rx_s - f.stamp_s)
+    overall = min(offsets.values())
+    for f, k in zip(frames, phase_of, strict=True):
+        t = f.stamp_s + (overall if k is None else offsets[k])
         f.t_s = t if f.rx_s - t <= MAX_STAMP_LAG_S else f.rx_s
