@@ -28,7 +28,14 @@ def _only_jitter_not_judged(report) -> None:
 @pytest.mark.slow
 def test_the_shipped_emulator_conforms_through_the_pytest_items(pytester: pytest.Pytester) -> None:
     # in a subprocess: an in-process run would drop the compiled modules it imported (contourpy)
-    result = pytester.runpytest_subprocess("--conformance", "--bench", "virtual", "-p", "no:cacheprovider", "-rs")
+    def run() -> pytest.RunResult:
+        return pytester.runpytest_subprocess("--conformance", "--bench", "virtual", "-p", "no:cacheprovider", "-rs")
+
+    result = run()
+    if any("the tester's own commands paused" in line for line in result.stdout.lines):
+        # INCONCLUSIVE (the host paused the tester itself, so no D clause was judged): once
+        # more, as the report tells a lab to do; every assertion below holds for that run
+        result = run()
     outcomes = result.parseoutcomes()
     assert outcomes.get("failed", 0) == 0, result.stdout.str()
     assert outcomes.get("passed", 0) + outcomes.get("skipped", 0) == 68
