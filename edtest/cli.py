@@ -114,6 +114,8 @@ def _report(args: argparse.Namespace) -> int:
     folder, record, results = report_folder(Path(args.run_dir), pdf=not args.no_pdf)
     failed = [r.name for r in results if not r.passed]
     print(f"{folder}: {record.stop.message}")
+    if record.meta.get("plan_note"):  # the plan file changed since the run: read as run
+        print(f"  note: {record.meta['plan_note']}")
     print(f"  recorded {record.duration_s:.2f} s ({record.n_steps} steps), "
           f"{record.cycles_completed} whole cycle(s); checks: {len(results) - len(failed)} "
           f"passed, {len(failed)} failed" + (f" ({', '.join(failed)})" if failed else ""))

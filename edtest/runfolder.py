@@ -61,23 +61,52 @@ def _start_entry(folder: Path, entries: list[dict[str, Any]]) -> dict[str, Any]:
     return head
 
 
-def load_run_plan(folder: Path, head: dict[str, Any]) -> Any:
-    """The plan of a run folder, loaded from where it was run and matched to its SHA-256."""
+def load_run_plan(folder: Path, head: dict[str, Any], *,
+                  as_run: bool = False) -> tuple[Any, str | None]:
+    """The plan of a run folder, loaded from where it was run and matched to its SHA-256.
+
+    Parameters
+    ----------
+    folder, head
+        The run folder and its journal's start entry.
+    as_run
+        When the plan file is gone or has changed since the run, load the plan's text as the
+        run held it (the journal's, matched to the run's SHA-256) in place of the file, its
+        file paths resolved from the plan's folder as in the run, and say so (a report of the
+        run as it was run). False: refuse (a resume runs the plan file as it is now).
+
+    Returns
+    -------
+    (plan, note)
+        ``note`` says why the text as run was used (None: the file is unchanged).
+    """
+    import hashlib
+
     from edtest.plan import load_plan
 
     path = Path(head["plan_path"])
-    if not path.is_file():
-        raise InputError(f"{folder}: the run's plan {path} is not there any more")
-    plan = load_plan(path)
-    if plan.sha256 != head["plan_sha256"]:
-        raise InputError(f"{path}: the plan changed since the run (SHA-256 {plan.sha256[:12]}, "
-                         f"the run's {head['plan_sha256'][:12]}); its run as recorded is "
+    plan = load_plan(path) if path.is_file() else None
+    if plan is not None and plan.sha256 == head["plan_sha256"]:
+        return plan, None
+    why = (f"the plan {path} is not there any more" if plan is None else
+           f"the plan changed since the run (SHA-256 {plan.sha256[:12]}, the run's "
+           f"{head['plan_sha256'][:12]})")
+    text = head.get("plan_text")
+    if not as_run or not isinstance(text, str) or \
+            hashlib.sha256(text.encode("utf-8")).hexdigest() != head["plan_sha256"]:
+        raise InputError(f"{path if plan is not None else folder}: {why}; its run as recorded is "
                          f"{folder / 'plan.yaml'}")
-    return plan
+    return load_plan(path, as_run=text), (
+        f"Reported from the run folder with the plan as run (SHA-256 {head['plan_sha256'][:12]}, "
+        f"kept in the run's journal): {why}. The files it names (vehicle file, map, cycle) were "
+        "read as they are now.")
 
 
-def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
+def record_from_folder(folder: Path, *, as_run: bool = False) -> tuple[Any, RunRecord]:
     """The plan and the run record of a run folder, whatever state the run ended in.
+
+    ``as_run``: a plan file changed or removed since the run is read as the run held it
+    (:func:`load_run_plan`); the record's stop notes say so.
 
     A folder without a stop entry (the process was killed, the power lost) gives a record with
     stop :attr:`StopCode.INCOMPLETE`, holding every row up to the last whole batch on disk.
@@ -85,7 +114,7 @@ def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
     folder = Path(folder)
     entries = jr.read_journal(folder)
     head = _start_entry(folder, entries)
-    plan = load_run_plan(folder, head)
+    plan, plan_note = load_run_plan(folder, head, as_run=as_run)
     setup = plan.to_setup(head.get("system"))
     dt = float(head["dt_s"])
     segments = list(folder.glob(SEGMENT_GLOB))
@@ -119,7 +148,9 @@ def record_from_folder(folder: Path) -> tuple[Any, RunRecord]:
                           f"({data.shape[0]} rows, to the last flush); nothing after that is "
                           f"known{missing}", t_end, cycle)
         done = int(cycles[-1]["cycle_index"]) if cycles else 0
-    meta["stop_notes"] = _stop_notes(stop, resumes)
+    meta["stop_notes"] = _stop_notes(stop, resumes) + ([plan_note] if plan_note else [])
+    if plan_note:
+        meta["plan_note"] = plan_note
     meta["full_precision"] = bool(head.get("full_precision", False))
     extras: dict[str, Any] = {}
     ident = jr.last(entries, "latency_identification")
@@ -163,7 +194,7 @@ def report_folder(folder: Path, *, pdf: bool = True) -> tuple[Path, RunRecord, l
 
     return_large_frees()  # as a run's session: freed arrays leave the resident set
     folder = Path(folder)
-    plan, record = record_from_folder(folder)
+    plan, record = record_from_folder(folder, as_run=True)
     head = _start_entry(folder, jr.read_journal(folder))
     metrics = compute_metrics(record, **_segment_weighting(record.setup.cycle,
                                                            plan.cycle.vehicle_class))
@@ -201,7 +232,7 @@ def resume_folder(folder: Path, *, bench_spec: str | None = None, pdf: bool = Tr
             entries.index(end) > max((i for i, e in enumerate(entries) if e.get("kind") == "resume"),
                                      default=-1):
         raise EdtestError(f"{folder}: the run ended normally ({end['message']}): nothing to resume")
-    plan = load_run_plan(folder, head)
+    plan, _ = load_run_plan(folder, head)
     system = head.get("system")
     point = resume_point(folder, entries)
     bench = BenchOptions(b["spec"], None if b["profile"] is None else Path(b["profile"]),

@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -122,6 +123,35 @@ def test_a_finished_run_is_not_resumed_and_a_changed_plan_is_refused(runs, tmp_p
         plan.write_text(original + "\n# edited\n")
         with pytest.raises(InputError, match="plan changed since the run"):
             resume_folder(copy, pdf=False)
+    finally:
+        plan.write_text(original)
+
+
+@pytest.mark.slow
+def test_report_of_a_folder_whose_plan_changed_uses_the_plan_as_run(runs, tmp_path):
+    _, _, _, copy = runs
+    head = jr.read_journal(copy)[0]
+    plan = Path(head["plan_path"])
+    original = plan.read_text()
+    title = load_plan(plan).title
+    try:
+        for edit in ("title", "removed"):
+            folder = tmp_path / edit
+            shutil.copytree(copy, folder)
+            if edit == "title":  # a later edit of the plan file: not what was run
+                plan.write_text(re.sub(r"(?m)^title: .*$", "title: edited later", original))
+                assert load_plan(plan).title == "edited later"
+            else:
+                plan.unlink()
+            folder_out, _, _ = report_folder(folder, pdf=False)
+            summary = json.loads((folder_out / "summary.json").read_text())
+            assert summary["identity"]["title"] == title
+            assert summary["identity"]["plan_sha256"] == head["plan_sha256"]
+            notes = " ".join(summary["stop"]["notes"])
+            assert "with the plan as run" in notes
+            assert ("changed since the run" if edit == "title" else "not there any more") in notes
+            assert (folder_out / "plan.yaml").read_text() == original  # byte-identical, as run
+            plan.write_text(original)
     finally:
         plan.write_text(original)
 

@@ -220,10 +220,10 @@ def _validate_cycle(data: dict[str, Any], marks: Marks, plan: Path, files: dict[
             errors.append(PlanError(error.message, file=error.file, line=error.line, field=error.field))
 
 
-def _prepare(path: Path, overrides: tuple[dict[str, Any], Marks] | None = None
-             ) -> tuple[dict[str, Any], PlanSource, list[PlanError]]:
+def _prepare(path: Path, overrides: tuple[dict[str, Any], Marks] | None = None,
+             raw: bytes | None = None) -> tuple[dict[str, Any], PlanSource, list[PlanError]]:
     """Read a plan, merge its vehicle file and systems, resolve files, validate its checks."""
-    plan_file = read_yaml(path, what="plan")
+    plan_file = read_yaml(path, what="plan", raw=raw)
     if plan_file.kind == "sweep file":
         raise PlanError("a sweep file, not a test plan (it varies the parameters: of its base "
                         "plan:); run it with edtest sweep, or run its base plan", file=path)
@@ -262,7 +262,8 @@ def _plan_kind(data: dict[str, Any], marks: Marks, plan: Path) -> tuple[Any, Cal
     return kinds[kind]
 
 
-def load_plan(path: str | Path, overrides: tuple[dict[str, Any], Marks] | None = None) -> Plan:
+def load_plan(path: str | Path, overrides: tuple[dict[str, Any], Marks] | None = None, *,
+              as_run: str | None = None) -> Plan:
     """Load, validate and cross-check a test plan.
 
     Parameters
@@ -273,6 +274,9 @@ def load_plan(path: str | Path, overrides: tuple[dict[str, Any], Marks] | None =
         ``(data, marks)`` merged over the plan (after its vehicle file) before validation: a
         sweep's variant. Errors in those values name the file and line their marks give, and
         file paths among them resolve relative to that file.
+    as_run
+        The plan's text as a run held it (a run folder's journal), read in place of the file at
+        ``path``: its file paths resolve relative to ``path``'s folder, as they did in the run.
 
     Returns
     -------
@@ -285,7 +289,8 @@ def load_plan(path: str | Path, overrides: tuple[dict[str, Any], Marks] | None =
         One line per problem: ``plan.yaml:42 vehicle.curb_mass_kg: expected a number > 0, got -5``.
     """
     path = Path(path)
-    data, source, errors = _prepare(path, overrides)
+    data, source, errors = _prepare(path, overrides,
+                                    None if as_run is None else as_run.encode("utf-8"))
     model, checker = _plan_kind(data, source.marks, path)
     plan: Any = None
     try:

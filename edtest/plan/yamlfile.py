@@ -101,7 +101,7 @@ class YamlFile:
         return None
 
 
-def read_yaml(path: Path, *, what: str = "plan") -> YamlFile:
+def read_yaml(path: Path, *, what: str = "plan", raw: bytes | None = None) -> YamlFile:
     """Read a YAML file, keeping the line of every key and value.
 
     Parameters
@@ -110,6 +110,9 @@ def read_yaml(path: Path, *, what: str = "plan") -> YamlFile:
         The file.
     what
         What the file is, for the "file not found" message (``"plan"``, ``"vehicle file"``).
+    raw
+        The file's bytes as they were, read in place of the file (a run folder's plan as run,
+        :func:`edtest.plan.load_plan`); ``path`` then only names them.
 
     Raises
     ------
@@ -118,15 +121,8 @@ def read_yaml(path: Path, *, what: str = "plan") -> YamlFile:
         or its top level is not a mapping.
     """
     path = Path(path)
-    problem = regular_file_problem(path, MAX_YAML_CHARS * 4)
-    if problem is not None and problem != "not found":
-        raise PlanError(f"{what} {problem}", file=path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise PlanError(f"{what} not found", file=path) from None
-    except OSError as error:
-        raise PlanError(f"cannot read {what}: {error.strerror}", file=path) from None
+    if raw is None:
+        raw = _read_bytes(path, what)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as error:
@@ -154,6 +150,18 @@ def read_yaml(path: Path, *, what: str = "plan") -> YamlFile:
         _PARSED.pop(next(iter(_PARSED)))
     _PARSED[(str(path), sha256)] = copy.deepcopy((data, marks))
     return YamlFile(path, data, marks, text, sha256)
+
+
+def _read_bytes(path: Path, what: str) -> bytes:
+    problem = regular_file_problem(path, MAX_YAML_CHARS * 4)
+    if problem is not None and problem != "not found":
+        raise PlanError(f"{what} {problem}", file=path)
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise PlanError(f"{what} not found", file=path) from None
+    except OSError as error:
+        raise PlanError(f"cannot read {what}: {error.strerror}", file=path) from None
 
 
 #: Parsed files by (path as given, SHA-256 of the bytes): PyYAML's pure-Python composer costs
