@@ -198,18 +198,25 @@ def _execute_plan(plan: Plan, system: str | None, *, bench: BenchOptions, report
     if stream_error:  # the run's own record is whole: the report says what the stream lost
         record.extras["stream_error"] = stream_error
     record.meta["full_precision"] = recording.full_precision
+    # The data files are written from here on, beside the metrics, checks and figures.
+    data_files = None if scratch is not None else _start_data_files(run, record, folder)
+    measured = False
     try:
         check_and_measure(run, setup, progress)
+        measured = True
     except KeyboardInterrupt as interrupt:  # after the run: keep the record, say so, no checks
         run.error = RunAborted(f"{_signal_text(interrupt)} while computing the metrics and checks "
                                f"(the run itself ended: {record.stop.message})")
         _mark_aborted(run, interrupt, "metrics")
         return run
+    finally:  # an interrupted or failed session leaves no data file half-written
+        if data_files is not None and not measured:
+            data_files.close()
     if scratch is not None:
         run.report_error = "not written (--no-report)"
     else:
         with _phase(progress, "report"):
-            _write_report(run, folder.parent, pdf, folder)
+            _write_report(run, folder.parent, pdf, folder, data_files)
         if run.report is not None:
             livefolder.finished(folder, record)
         try:  # the CAN log was moved into the run folder: drop the emptied staging folder
@@ -290,7 +297,20 @@ def _segment_weighting(cycle: str, vehicle_class: str | None) -> SegmentWeightin
     return {"segments": segments, "segment_weights": segment_weights(builtin.name, vehicle_class)}
 
 
-def _write_report(run: PlanRun, report_root: Path, pdf: bool, folder: Path | None = None) -> None:
+def _start_data_files(run: PlanRun, record: RunRecord, folder: Path) -> Any:
+    """The run folder's data files started as soon as the run has ended (None if that fails:
+    the report then writes them itself, and says why if it cannot)."""
+    from edtest.report.folder import start_run_data_files
+
+    try:
+        return start_run_data_files(record, folder, plan_path=run.plan.path,
+                                    plan_text=run.plan.text)
+    except Exception:  # noqa: BLE001 - write_run_folder tries again and reports the error
+        return None
+
+
+def _write_report(run: PlanRun, report_root: Path, pdf: bool, folder: Path | None = None,
+                  data_files: Any = None) -> None:
     from edtest.report import write_run_folder
 
     assert run.record is not None
@@ -299,7 +319,8 @@ def _write_report(run: PlanRun, report_root: Path, pdf: bool, folder: Path | Non
         run.report = write_run_folder(run.record, run.metrics, run.results, plan_path=run.plan.path,
                                       plan_text=run.plan.text,
                                       out_root=report_root if folder is None else folder.parent,
-                                      name=None if folder is None else folder.name, pdf=pdf)
+                                      name=None if folder is None else folder.name, pdf=pdf,
+                                      data_files=data_files)
     except Exception as error:  # noqa: BLE001 - a report failure is shown, never hidden
         run.report_error = f"NOT WRITTEN: {type(error).__name__}: {error}"
         run.report_failed = True

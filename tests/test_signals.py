@@ -81,15 +81,13 @@ CHILD = textwrap.dedent("""
             hit()
             return real(*a, **k)
         core.compute_metrics = compute_metrics
-    if phase == "report":
-        import edtest.report.datafiles as df
-        real_pq = df.write_parquet
-        def write_parquet(*a, **k):
-            hit()
-            return real_pq(*a, **k)
-        df.write_parquet = write_parquet
+    if phase == "report":  # while the figures are drawn and the data files written
         import edtest.report.folder as folder
-        folder.write_parquet = write_parquet
+        real_all = folder.RunPlots.all
+        def all_figures(self):
+            hit()
+            return real_all(self)
+        folder.RunPlots.all = all_figures
     from edtest.cli import main
     sys.exit(main(["run", plan, "--bench", "virtual", "--report-dir", out, "--no-pdf"]))
 """)

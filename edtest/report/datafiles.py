@@ -43,9 +43,10 @@ from edtest.table import ChannelFiles
 #: Channels stored as unsigned integers when their values allow it.
 INTEGER_CHANNELS: dict[str, type] = {"cycle_index": np.uint32, "status_bits": np.uint32}
 
-#: Rows per chunk (and Parquet row group) when writing the Parquet file (256 Ki rows x 20
-#: channels x 4 B = 21 MB per chunk).
-CHUNK_ROWS = 1 << 18
+#: Rows per chunk (and Parquet row group) when writing the Parquet file (64 Ki rows x 20
+#: channels x 4 B = 5 MB per chunk; 256 Ki rows cost the writer 30 MB more peak memory for a
+#: file 0.3 % smaller).
+CHUNK_ROWS = 1 << 16
 
 #: Rows per chunk handed to asammdf (64 Ki rows: 5.5 MB of 84-byte records). asammdf interleaves
 #: each chunk into records and lz4-packs it into its temporary file, then unpacks it again to

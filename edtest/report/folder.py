@@ -16,8 +16,10 @@
 Every file is written under a temporary name and renamed when complete (:mod:`edtest.fsutil`);
 the marker is written first and removed last, so a folder without it is complete.
 
-The data files are written in worker threads (asammdf's deflate and pyarrow release the GIL)
-while the figures are drawn, so a depletion run's folder is written in a few seconds.
+The data files are written beside the figures by a :class:`~edtest.report.datajob.DataFileJob`
+(a forked child process, or worker threads; the session starts it as soon as the run has ended,
+so that they are written beside the metrics and checks too); the HTML and the PDF wait for their
+hashes only when they need them (the file table).
 """
 
 from __future__ import annotations
@@ -25,7 +27,6 @@ from __future__ import annotations
 import hashlib
 import shutil
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +36,8 @@ from edtest.metrics import Metric
 from edtest.record import RunRecord
 from edtest.report import identity as idn
 from edtest.report.context import run_context
-from edtest.report.datafiles import recording_entry, write_mdf4, write_parquet
+from edtest.report.datafiles import recording_entry
+from edtest.report.datajob import DataFileJob, start_data_files
 from edtest.report.figures import RunPlots
 from edtest.report.formatting import safe_filename
 from edtest.report.interactive import interactive_figures, plotly_js
@@ -116,14 +118,13 @@ def _move_can_logs(record: RunRecord, folder: Path) -> list[dict[str, Any]]:
     return out
 
 
-def _data_file(writer: Any, record: RunRecord, path: Path, ident: dict[str, Any],
-               clock: _Clock) -> str:
-    """Write one data file and return its SHA-256 (runs in a worker thread); the clock notes
-    when it was done (``timing_s["<file>_done"]``, s from the start)."""
-    writer(record, path, identity=ident)
-    sha = file_sha256(path)
-    clock.mark(f"{path.name}_done")
-    return sha
+def start_run_data_files(record: RunRecord, folder: Path, *, plan_path: Path | None,
+                         plan_text: str | None = None) -> DataFileJob:
+    """Start writing the data files of a run that has just ended into its run folder ``folder``
+    (:func:`~edtest.report.datajob.start_data_files`, with the identity the report will have);
+    hand the job to :func:`write_run_folder` (or close it)."""
+    ident = idn.identity(record, idn.resolve_plan(record.meta, plan_path, plan_text))
+    return start_data_files(record, folder, ident)
 
 
 def write_run_folder(
@@ -136,6 +137,7 @@ def write_run_folder(
     out_root: Path = Path("reports"),
     name: str | None = None,
     pdf: bool = True,
+    data_files: DataFileJob | None = None,
 ) -> Path:
     """Write the report and the recorded data of one run into a new folder.
 
@@ -158,6 +160,10 @@ def write_run_folder(
         Folder name to use instead of ``<plan>-<timestamp>`` (reused if it exists).
     pdf
         Also render ``report.pdf``.
+    data_files
+        The job already writing this run's data files into the folder (started by the
+        session when the run ended, :func:`~edtest.report.datajob.start_data_files`; its
+        identity is the report's). None: started here. Closed on return, whatever happens.
 
     Returns
     -------
@@ -166,61 +172,72 @@ def write_run_folder(
     """
     clock = _Clock()
     plan = idn.resolve_plan(record.meta, plan_path, plan_text)
-    ident = idn.identity(record, plan)
+    ident = data_files.identity if data_files is not None else idn.identity(record, plan)
     folder = make_folder(Path(out_root), ident["plan_name"], record.meta, name)
-    with run_folder_writing(folder, "the run folder"):
-        figdir = folder / "figures"
-        if figdir.is_dir():
-            for old in figdir.glob("*.svg"):
-                old.unlink()
-        with ThreadPoolExecutor(max_workers=2, thread_name_prefix="edtest-report") as pool:
-            futures: dict[str, Future[str]] = {
-                "signals.mf4": pool.submit(_data_file, write_mdf4, record, folder / "signals.mf4",
-                                           ident, clock),
-                "signals.parquet": pool.submit(_data_file, write_parquet, record,
-                                               folder / "signals.parquet", ident, clock),
-            }
-            if plan.content:
-                atomic_write_bytes(folder / "plan.yaml", plan.content)
-            elif (folder / "plan.yaml").exists():  # a reused folder: no stale plan beside this run
-                (folder / "plan.yaml").unlink()
-            can_logs = _move_can_logs(record, folder)
-            plots = RunPlots(record, folder, results)  # the record reduced once, for all figures
-            clock.lap("reduce")
-            figures = plots.all()
-            clock.lap("figures")
-            views = interactive_figures(plots)
-            clock.lap("interactive")
-            stats = plots.stats
-            del plots  # the reduced record: nothing of it is drawn after here
-            if isinstance(record.data, ChannelFiles):
-                record.data.drop_cache()  # the channel last read, not needed by the HTML/PDF
-            if pdf:  # while the data files are written: the PDF waits for their hashes
-                warm_up_pdf()
-                clock.lap("pdf_warm_up")
-            hashes = {k: f.result() for k, f in futures.items()}
-            clock.lap("data_files_wait")
-        files = _files(folder, hashes, figures, can_logs, bool(plan.content), pdf)
-        ctx = run_context(record, metrics, results, ident, plan, figures, files, can_logs)
-        ctx["cycle_rows"] = cycle_rows(stats)
-        html = render_html("run.html.j2", {**ctx, "interactive": views,
-                                           "plotly_js": plotly_js()}, folder / "report.html")
-        clock.lap("html")
-        # The PDF: the same template and context, without the screen-only interactive part.
-        pages = render_pdf(html, folder / "report.pdf", render_text(
-            "run.html.j2", {**ctx, "interactive": [], "plotly_js": ""})) if pdf else None
-        clock.lap("pdf")
-        summary = build_summary(
-            identity=ident, verdict=ctx["verdict"], stop=ctx["stop"], results=results,
-            metrics=metrics, road_test=ctx["table2_rows"], setup=record.setup,
-            timing=ctx["timing"], can_log=can_logs[0] if can_logs else None,
-            files=_final_files(folder, files),
-            extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures],
-                              "timing_s": clock.laps},
-                   "safety": safety_record(record), "recording": recording_entry(record)},
-        )
-        write_summary(summary, folder / "summary.json")
+    try:
+        with run_folder_writing(folder, "the run folder"):
+            if data_files is None:
+                data_files = start_data_files(record, folder, ident)
+            elif data_files.folder.resolve() != folder.resolve():
+                raise ValueError(f"write_run_folder: the data files go to {data_files.folder}, "
+                                 f"the report to {folder}")
+            _write_report_files(record, metrics, results, plan, ident, folder, pdf, data_files,
+                                clock)
+    finally:
+        if data_files is not None:
+            data_files.close()
     return folder
+
+
+def _write_report_files(record: RunRecord, metrics: dict[str, Metric], results: list[CheckResult],
+                        plan: idn.PlanCopy, ident: dict[str, Any], folder: Path, pdf: bool,
+                        data_files: DataFileJob, clock: _Clock) -> None:
+    """Everything of the folder but the data files, whose hashes ``data_files`` gives."""
+    figdir = folder / "figures"
+    if figdir.is_dir():
+        for old in figdir.glob("*.svg"):
+            old.unlink()
+    if plan.content:
+        atomic_write_bytes(folder / "plan.yaml", plan.content)
+    elif (folder / "plan.yaml").exists():  # a reused folder: no stale plan beside this run
+        (folder / "plan.yaml").unlink()
+    can_logs = _move_can_logs(record, folder)
+    plots = RunPlots(record, folder, results)  # the record reduced once, for all figures
+    clock.lap("reduce")
+    figures = plots.all()
+    clock.lap("figures")
+    views = interactive_figures(plots)
+    clock.lap("interactive")
+    stats = plots.stats
+    del plots  # the reduced record: nothing of it is drawn after here
+    if isinstance(record.data, ChannelFiles):
+        record.data.drop_cache()  # the channel last read, not needed by the HTML/PDF
+    if pdf and not data_files.done():  # the PDF waits for their hashes: start it meanwhile
+        warm_up_pdf()
+        clock.lap("pdf_warm_up")
+    hashes = data_files.hashes()
+    clock.lap("data_files_wait")
+    writer = {"mode": data_files.mode, **data_files.timing()}  # done: s after the job started
+    files = _files(folder, hashes, figures, can_logs, bool(plan.content), pdf)
+    ctx = run_context(record, metrics, results, ident, plan, figures, files, can_logs)
+    ctx["cycle_rows"] = cycle_rows(stats)
+    html = render_html("run.html.j2", {**ctx, "interactive": views,
+                                       "plotly_js": plotly_js()}, folder / "report.html")
+    clock.lap("html")
+    # The PDF: the same template and context, without the screen-only interactive part.
+    pages = render_pdf(html, folder / "report.pdf", render_text(
+        "run.html.j2", {**ctx, "interactive": [], "plotly_js": ""})) if pdf else None
+    clock.lap("pdf")
+    summary = build_summary(
+        identity=ident, verdict=ctx["verdict"], stop=ctx["stop"], results=results,
+        metrics=metrics, road_test=ctx["table2_rows"], setup=record.setup,
+        timing=ctx["timing"], can_log=can_logs[0] if can_logs else None,
+        files=_final_files(folder, files),
+        extra={"report": {"pdf_pages": pages, "figures": [f.file for f in figures],
+                          "timing_s": clock.laps, "data_files": writer},
+               "safety": safety_record(record), "recording": recording_entry(record)},
+    )
+    write_summary(summary, folder / "summary.json")
 
 
 class _Clock:
@@ -240,10 +257,6 @@ class _Clock:
         self.laps["total"] = round(now - self.t0, 3)
         self.laps["total_cpu"] = round(cpu - self.c0, 3)
         self.last, self.clast = now, cpu
-
-    def mark(self, name: str) -> None:
-        """Note the wall time since the start as ``name`` (from any thread)."""
-        self.laps[name] = round(time.perf_counter() - self.t0, 3)
 
 
 def _files(folder: Path, hashes: dict[str, str], figures: list[FigureSpec],

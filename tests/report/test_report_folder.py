@@ -74,10 +74,12 @@ def test_summary_is_complete(hostile_folder: Path) -> None:
     assert files["signals.mf4"]["bytes"] == (hostile_folder / "signals.mf4").stat().st_size
     assert len(files["signals.mf4"]["sha256"]) == 64
     # the time of each step of writing the folder, and when each data file was done
-    timing = doc["report"]["timing_s"]
-    assert {"reduce", "figures", "interactive", "pdf_warm_up", "data_files_wait", "html", "pdf",
-            "signals.mf4_done", "signals.parquet_done"} <= set(timing)
-    assert max(timing["signals.mf4_done"], timing["signals.parquet_done"]) <= timing["total"]
+    timing, writer = doc["report"]["timing_s"], doc["report"]["data_files"]
+    assert {"reduce", "figures", "interactive", "data_files_wait", "html", "pdf"} <= set(timing)
+    assert writer["mode"] in ("process", "thread")
+    # started by write_run_folder here: done before the HTML (which shows their hashes)
+    assert 0 < writer["signals.parquet_done"] <= timing["total"] - timing["html"] - timing["pdf"]
+    assert 0 < writer["signals.mf4_done"] <= timing["total"] - timing["html"] - timing["pdf"]
 
 
 @pytest.mark.slow
