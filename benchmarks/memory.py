@@ -2,8 +2,12 @@
 
     python benchmarks/memory.py [--suite] [--keep DIR]
 
-Each job runs in its own process under ``/usr/bin/time -v`` (its "Maximum resident set size" is
-the figure), as a user types it:
+Each job runs in its own process under ``/usr/bin/time -v``, as a user types it. Two figures:
+its "Maximum resident set size" (the largest process of the job's tree: what ``time`` reports)
+and the peak of the tree's summed proportional set size (PSS, sampled every 50 ms from
+``/proc/<pid>/smaps_rollup``): the memory the whole job holds, a forked child included (the
+data-file writer, ``edtest/report/datajob.py``; a page shared by two processes counts half for
+each, so the sum counts it once). The targets are read against the larger of the two.
 
 - ``main``: ``pytest --testplan testplans/ccbc_bus.yaml --bench sim`` (the README's main job: the
   CCBC depletion run on the realistic simulated bench, its report with the PDF);
@@ -13,7 +17,8 @@ the figure), as a user types it:
 
 Targets (issue 11): main <= 600 MB and its folder <= 150 MB, comparison <= 1 GB, suite <= 2 GB.
 Prints one line per job; the last line is one JSON object with ``<job>_peak_rss_mb``,
-``<job>_wall_s`` and, for the runs, ``<job>_folder_mb`` (every file of its run folders).
+``<job>_peak_tree_pss_mb``, ``<job>_wall_s`` and, for the runs, ``<job>_folder_mb`` (every file
+of its run folders).
 """
 
 from __future__ import annotations
@@ -25,22 +30,74 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 TIME = "/usr/bin/time"
 
 
-def timed(cmd: list[str], cwd: Path) -> tuple[float, float, int]:
-    """(peak RSS MB, wall s, exit code) of ``cmd`` under ``/usr/bin/time -v``."""
-    done = subprocess.run([TIME, "-v", *cmd], cwd=cwd, capture_output=True, text=True)
-    rss = re.search(r"Maximum resident set size \(kbytes\): (\d+)", done.stderr)
-    wall = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): ([\d:.]+)", done.stderr)
+def timed(cmd: list[str], cwd: Path) -> tuple[float, float, int, float]:
+    """(peak RSS MB, wall s, exit code, peak summed PSS of the process tree MB) of ``cmd`` under
+    ``/usr/bin/time -v``."""
+    proc = subprocess.Popen([TIME, "-v", *cmd], cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    sampler = TreeSampler(proc.pid)
+    sampler.start()
+    _, stderr = proc.communicate()
+    sampler.stop.set()
+    sampler.join()
+    rss = re.search(r"Maximum resident set size \(kbytes\): (\d+)", stderr)
+    wall = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): ([\d:.]+)", stderr)
     if rss is None or wall is None:
-        sys.exit(f"{TIME} gave no figures for {' '.join(cmd)}:\n{done.stderr[-2000:]}")
+        sys.exit(f"{TIME} gave no figures for {' '.join(cmd)}:\n{stderr[-2000:]}")
     parts = [float(p) for p in wall.group(1).split(":")]
     seconds = sum(p * 60.0 ** i for i, p in enumerate(reversed(parts)))
-    return int(rss.group(1)) / 1024.0, seconds, done.returncode
+    return int(rss.group(1)) / 1024.0, seconds, proc.returncode, sampler.peak_kb / 1024.0
+
+
+class TreeSampler(threading.Thread):
+    """Samples the summed PSS of a process and all its descendants every ``every_s``."""
+
+    def __init__(self, root: int, every_s: float = 0.05) -> None:
+        super().__init__(daemon=True)
+        self.root, self.every_s = root, every_s
+        self.stop = threading.Event()
+        self.peak_kb = 0
+
+    def run(self) -> None:
+        while not self.stop.is_set():
+            self.peak_kb = max(self.peak_kb, sum(_pss_kb(p) for p in _tree(self.root)))
+            time.sleep(self.every_s)
+
+
+def _tree(root: int) -> list[int]:
+    """``root`` and its descendants (Linux /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry.name))
+    out, todo = [], [root]
+    while todo:
+        pid = todo.pop()
+        out.append(pid)
+        todo.extend(children.get(pid, []))
+    return out
+
+
+def _pss_kb(pid: int) -> int:
+    try:
+        for line in Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines():
+            if line.startswith("Pss:"):
+                return int(line.split()[1])
+    except (OSError, ValueError):
+        pass
+    return 0
 
 
 def folder_mb(root: Path) -> tuple[float, dict[str, float]]:
@@ -76,10 +133,12 @@ def main(argv: list[str] | None = None) -> int:
         for name, cmd in jobs.items():
             report_dir = tmp / name
             extra = ["--report-dir", str(report_dir)] if name != "suite" else []
-            rss_mb, wall_s, code = timed(cmd + extra, REPO)
+            rss_mb, wall_s, code, pss_mb = timed(cmd + extra, REPO)
             out[f"{name}_peak_rss_mb"] = round(rss_mb, 1)
+            out[f"{name}_peak_tree_pss_mb"] = round(pss_mb, 1)
             out[f"{name}_wall_s"] = round(wall_s, 1)
-            line = f"{name}: peak RSS {rss_mb:.0f} MB, {wall_s:.1f} s wall, exit {code}"
+            line = (f"{name}: peak RSS {rss_mb:.0f} MB (largest process), peak PSS of the "
+                    f"process tree {pss_mb:.0f} MB, {wall_s:.1f} s wall, exit {code}")
             if name != "suite":
                 size, kinds = folder_mb(report_dir)
                 out[f"{name}_folder_mb"] = round(size, 1)
