@@ -329,6 +329,9 @@ def _write_report(run: PlanRun, report_root: Path, pdf: bool, folder: Path | Non
                             "(the run folder is marked INCOMPLETE)")
         run.report_failed = True
         _mark_aborted(run, interrupt, "report")
+    finally:  # write_run_folder closes it; here too, whatever happened before it took it
+        if data_files is not None:
+            data_files.close()
 
 
 class RunAborted(Exception):

@@ -33,6 +33,10 @@ def test_the_data_files_start_when_the_run_ends_before_the_metrics(tmp_path, mon
         order.append("metrics")
         return compute(*args, **kwargs)
 
+    allowed: list[bool] = []
+    fork_allowed = datajob.fork_allowed
+    monkeypatch.setattr(datajob, "fork_allowed", lambda: allowed.append(fork_allowed()) or
+                        allowed[-1])
     monkeypatch.setattr(report_folder, "start_run_data_files", started)
     monkeypatch.setattr(metrics_core, "compute_metrics", computed)
     run = execute_plan(load_plan(PLAN), None, bench=BenchOptions("sim"), report_root=tmp_path,
@@ -40,12 +44,14 @@ def test_the_data_files_start_when_the_run_ends_before_the_metrics(tmp_path, mon
     assert order[:2] == ["data files", "metrics"]
     summary = json.loads((run.report / "summary.json").read_text())
     writer = summary["report"]["data_files"]
-    assert writer["mode"] == ("process" if hasattr(os, "fork") else "thread")
+    # a child where fork is there and no other Python thread runs (the suite may have left one)
+    assert writer["mode"] == ("process" if allowed == [True] else "thread")
     files = {f["name"]: f for f in summary["files"]}
     assert len(files["signals.mf4"]["sha256"]) == 64 and files["signals.parquet"]["bytes"] > 0
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="the child process needs fork")
 def test_ctrl_c_during_the_metrics_leaves_no_data_file_half_written(tmp_path, monkeypatch):
     compute = metrics_core.compute_metrics
 
@@ -61,6 +67,7 @@ def test_ctrl_c_during_the_metrics_leaves_no_data_file_half_written(tmp_path, mo
         raise KeyboardInterrupt
 
     monkeypatch.setitem(datajob.WRITERS, "signals.parquet", slow)
+    monkeypatch.setattr(datajob, "fork_allowed", lambda: True)  # the child's path
     monkeypatch.setattr(metrics_core, "compute_metrics", interrupted)
     run = execute_plan(load_plan(PLAN), None, bench=BenchOptions("sim"), report_root=tmp_path,
                        pdf=False)

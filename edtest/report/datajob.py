@@ -178,6 +178,12 @@ class DataFileJob:
         self._result = {"error": "closed before it was done"}
 
 
+def fork_allowed() -> bool:
+    """True where a child can be forked safely: ``os.fork`` exists and no other Python thread
+    runs (see the module docstring)."""
+    return hasattr(os, "fork") and threading.active_count() == 1
+
+
 def start_data_files(record: RunRecord, folder: Path, identity: dict[str, Any], *,
                      mode: str | None = None) -> DataFileJob:
     """Start writing ``signals.parquet`` and ``signals.mf4`` of ``record`` into ``folder``.
@@ -194,7 +200,7 @@ def start_data_files(record: RunRecord, folder: Path, identity: dict[str, Any], 
         ``"process"`` or ``"thread"``; None: a process where possible (module docstring).
     """
     if mode is None:
-        mode = "process" if hasattr(os, "fork") and threading.active_count() == 1 else "thread"
+        mode = "process" if fork_allowed() else "thread"
     job = DataFileJob(Path(folder), identity, mode, time.perf_counter())
     if mode == "thread":
         job._pool = ThreadPoolExecutor(max_workers=2, thread_name_prefix="edtest-data")

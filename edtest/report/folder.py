@@ -171,10 +171,10 @@ def write_run_folder(
         The run folder.
     """
     clock = _Clock()
-    plan = idn.resolve_plan(record.meta, plan_path, plan_text)
-    ident = data_files.identity if data_files is not None else idn.identity(record, plan)
-    folder = make_folder(Path(out_root), ident["plan_name"], record.meta, name)
     try:
+        plan = idn.resolve_plan(record.meta, plan_path, plan_text)
+        ident = data_files.identity if data_files is not None else idn.identity(record, plan)
+        folder = make_folder(Path(out_root), ident["plan_name"], record.meta, name)
         with run_folder_writing(folder, "the run folder"):
             if data_files is None:
                 data_files = start_data_files(record, folder, ident)

@@ -137,8 +137,11 @@ def test_the_report_is_written_once_per_run(pytester: pytest.Pytester, plans: Pa
 
     written = []
 
-    def fake_folder(record, metrics, results, *, plan_path, plan_text, out_root, pdf, name=None):
+    def fake_folder(record, metrics, results, *, plan_path, plan_text, out_root, pdf, name=None,
+                    data_files=None):
         written.append((plan_path.name, len(results), pdf, plan_text))
+        # the session started them into this folder when the run ended (and closes them)
+        assert data_files is not None and data_files.folder == Path(out_root) / name
         folder = Path(out_root) / name  # the run folder the run streamed into
         assert (folder / "journal.jsonl").is_file()
         return folder
