@@ -59,15 +59,16 @@ def test_a_child_process_and_threads_write_the_same_files(record, tmp_path: Path
         np.testing.assert_array_equal(a[name], b[name])
 
 
-@needs_fork
-def test_the_child_is_chosen_only_while_no_other_thread_runs(record, tmp_path: Path) -> None:
-    job = start_data_files(record, tmp_path, IDENT)
-    assert job.mode == "process"
-    job.hashes()
+def test_the_child_is_chosen_only_while_no_other_thread_runs(record, tmp_path: Path,
+                                                             monkeypatch) -> None:
+    with monkeypatch.context() as m:  # the main thread alone (the suite may have left others)
+        m.setattr(threading, "active_count", lambda: 1)
+        assert datajob.fork_allowed() is hasattr(os, "fork")
     stop = threading.Event()
     other = threading.Thread(target=stop.wait)
     other.start()
     try:  # a fork would copy this thread's locks, not the thread
+        assert not datajob.fork_allowed()
         job = start_data_files(record, tmp_path, IDENT)
         assert job.mode == "thread"
         job.hashes()
