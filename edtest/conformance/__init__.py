@@ -98,7 +98,7 @@ class ConformanceReport:
 
 def run_conformance(bus: can.BusABC, profile: BenchProfile | None = None, *, bench: str = "",
                     setup: TestSetup | None = None, speed_rpm: float = 300.0, torque_nm: float = 50.0,
-                    spec: Spec = SPEC) -> ConformanceReport:
+                    spec: Spec = SPEC, devices_on_host: bool = False) -> ConformanceReport:
     """Drive the sequence on ``bus`` and judge it (the bus is not closed here).
 
     Parameters
@@ -112,6 +112,9 @@ def run_conformance(bus: can.BusABC, profile: BenchProfile | None = None, *, ben
         come from (None: edtest's defaults).
     speed_rpm, torque_nm
         The dynamometer speed and EDS torque the sequence commands.
+    devices_on_host
+        The devices run on this host (the virtual bench): a stall of the host stalls them too,
+        so a frame gap during which the tester itself was stalled as long is not judged (F2).
     """
     import time
 
@@ -125,6 +128,7 @@ def run_conformance(bus: can.BusABC, profile: BenchProfile | None = None, *, ben
     t0 = time.perf_counter()
     with frozen_heap(collect=False):  # no collector pass inside the timed 15 s sequence
         trace = drive(bus, profile, phases, dt_s=min(c.cycle_time_s for c in profile.commands))
+    trace.devices_on_host = devices_on_host
     cmd = {"ocv_v": ocv, "resistance_ohm": r, "speed_rpm": speed_rpm, "torque_nm": torque_nm, "ramp_rate": ramp}
     results = judge(trace, profile, cmd, spec)
     return ConformanceReport(bench or "bus", profile.name, results,
@@ -165,7 +169,8 @@ def conformance_of_spec(spec_text: str, profile: BenchProfile | str | Path | Non
     device_set.start()
     bus = open_bus(f"virtual:{channel}")
     try:
-        return run_conformance(bus, prof, bench=f"virtual ({type(device_set).__name__})", **kwargs)
+        return run_conformance(bus, prof, bench=f"virtual ({type(device_set).__name__})",
+                               devices_on_host=True, **kwargs)
     finally:
         bus.shutdown()
         device_set.close()

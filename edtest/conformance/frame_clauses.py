@@ -36,7 +36,9 @@ def judge_frames(j: Judge) -> None:
             f"{len(wrong)} frames with the other identifier type, {len(bad_len)} of another length",
             f"{'29' if codec.is_extended_id else '11'}-bit, {codec.message.length} bytes, every frame",
         )
-        stamps = np.array([f.stamp_s for f in mine if f.stamp_s > 0] or [f.t_s for f in mine])
+        stamped = [f for f in mine if f.stamp_s > 0]
+        timed = stamped or mine  # the frames the gaps are taken between
+        stamps = np.array([f.stamp_s for f in stamped] or [f.t_s for f in mine])
         gaps = np.diff(stamps) if stamps.size > 2 else np.array([math.nan])
         cycle = codec.cycle_time_s
         p99, mx = float(np.percentile(gaps, 99)), float(np.max(gaps))
@@ -58,13 +60,19 @@ def judge_frames(j: Judge) -> None:
         )
         host = j.trace.host_lateness_p99_s()
         judged = host <= sp.host_lateness_p99_s
+        why = "" if judged else f" (host overloaded: the tester itself woke up {host * 1e3:.1f} ms late, p99)"
+        p99_ok = p99 <= sp.period_p99_factor * cycle
+        stall = _host_stall(j, timed, gaps, sp.period_max_factor * cycle, cycle)
+        if judged and p99_ok and stall is not None:  # every dropout fell in a stall of the host
+            judged = False
+            why = (f" (host overloaded: the tester itself woke up {stall * 1e3:.0f} ms late within each gap "
+                   "above the limit, and the devices run on this host)")
         j.add(
             "F2",
             "jitter",
             codec.name,
-            p99 <= sp.period_p99_factor * cycle and mx <= sp.period_max_factor * cycle,
-            f"p99 {p99 * 1e3:.1f} ms, max {mx * 1e3:.1f} ms"
-            + ("" if judged else f" (host overloaded: the tester itself woke up {host * 1e3:.1f} ms late, p99)"),
+            p99_ok and mx <= sp.period_max_factor * cycle,
+            f"p99 {p99 * 1e3:.1f} ms, max {mx * 1e3:.1f} ms" + why,
             f"p99 <= {sp.period_p99_factor * cycle * 1e3:g} ms, max <= {sp.period_max_factor * cycle * 1e3:g} ms",
             judged,
         )
@@ -90,3 +98,22 @@ def judge_frames(j: Judge) -> None:
                 f"{bad_steps} steps other than +1 in {len(counters)} frames",
                 "0",
             )
+
+
+def _host_stall(j: Judge, timed: list, gaps: np.ndarray, limit_s: float, cycle_s: float) -> float | None:
+    """For devices on the tester's host: the longest stall of the tester itself (s) if each gap
+    between the frames ``timed`` longer than ``limit_s`` holds one of at least half its excess over a period
+    (the host stopped both), else None (also when the devices are elsewhere: their frames'
+    timing is theirs, whatever the tester's host did)."""
+    if not j.trace.devices_on_host or len(timed) != gaps.size + 1:
+        return None
+    over = np.flatnonzero(gaps > limit_s)
+    if over.size == 0:
+        return None
+    stalls = []
+    for i in over:
+        stall = j.trace.stall_within(timed[i].t_s, timed[i + 1].t_s)
+        if stall < 0.5 * (gaps[i] - cycle_s):
+            return None
+        stalls.append(stall)
+    return max(stalls)

@@ -72,12 +72,21 @@ class Trace:
     phases: dict[str, tuple[float, float]] = field(default_factory=dict)  # name -> (start, end)
     sent: dict[str, int] = field(default_factory=dict)  # command frames per message
     lateness_s: list[float] = field(default_factory=list)  # the tester's own tick lateness
+    lateness_at_s: list[float] = field(default_factory=list)  # each tick's deadline (perf_counter)
     max_send_gap_s: float = 0.0  # the longest pause of the tester's own commands (not silences)
+    devices_on_host: bool = False  # the devices run on the tester's host (the virtual bench)
 
     def host_lateness_p99_s(self) -> float:
         """How late the tester itself woke up (p99, s): the host's scheduling, which a timing
         measurement on it cannot be better than."""
         return float(np.percentile(self.lateness_s, 99)) if self.lateness_s else 0.0
+
+    def stall_within(self, t0_s: float, t1_s: float) -> float:
+        """The longest the tester itself woke up late in a tick that fell due between ``t0_s``
+        and ``t1_s`` (tester clock), s (0 if none): how long the host stalled it then."""
+        late = [x for t, x in zip(self.lateness_at_s, self.lateness_s, strict=True)
+                if t0_s <= t < t1_s]
+        return max(late, default=0.0)
 
     def in_phase(self, name: str, *, after_s: float = 0.0) -> list[Frame]:
         """The frames of a phase (from ``after_s`` into it)."""
@@ -151,6 +160,7 @@ def drive(bus: can.BusABC, profile: BenchProfile, phases: list[Phase], *, dt_s: 
             tick = min(start + k * dt_s, start + phase.duration_s)
             receive(tick)
             trace.lateness_s.append(time.perf_counter() - tick)
+            trace.lateness_at_s.append(tick)
         trace.phases[phase.name] = (start, time.perf_counter())
         silent_before = phase.values is None
     on_tester_clock(trace)

@@ -212,9 +212,15 @@ def start_data_files(record: RunRecord, folder: Path, identity: dict[str, Any], 
     read_end, write_end = os.pipe()
     parent = os.getpid()
     _share_less()
-    with warnings.catch_warnings():  # Python >= 3.12 warns of any OS thread (see above)
-        warnings.filterwarnings("ignore", category=DeprecationWarning, message=".*fork")
-        pid = os.fork()
+    try:
+        with warnings.catch_warnings():  # Python >= 3.12 warns of any OS thread (see above)
+            warnings.filterwarnings("ignore", category=DeprecationWarning, message=".*fork")
+            pid = os.fork()
+    except OSError:  # no memory or no process left for a child: the threads do it
+        _reaped()
+        os.close(read_end)
+        os.close(write_end)
+        return start_data_files(record, folder, identity, mode="thread")
     if pid == 0:  # the child: write, report, leave without running the parent's exit code
         os.close(read_end)
         code = 1
@@ -231,12 +237,15 @@ def start_data_files(record: RunRecord, folder: Path, identity: dict[str, Any], 
 def _share_less() -> None:
     """Before the fork: what the parent changes afterwards is copied for it (the child keeps
     the page it shared). So free the garbage first, freeze the survivors (the parent's
-    collections then no longer write to their headers; :func:`gc.unfreeze` when the child is
-    reaped) and give free heap pages back to the system (glibc ``malloc_trim``)."""
+    collections then no longer write to their headers; :func:`_reaped` unfreezes them, nested
+    with a real-time loop's freeze, :mod:`edtest.bench.pacing`) and give free heap pages back
+    to the system (glibc ``malloc_trim``)."""
     import gc
 
+    from edtest.bench.pacing import freeze_heap
+
     gc.collect()
-    gc.freeze()
+    freeze_heap()
     try:
         import ctypes
 
@@ -282,9 +291,9 @@ def _child(record: RunRecord, job: DataFileJob, out: int, parent: int) -> None:
 
 def _reaped() -> None:
     """After the child: the parent's objects are collectable again (:func:`_share_less`)."""
-    import gc
+    from edtest.bench.pacing import unfreeze_heap
 
-    gc.unfreeze()
+    unfreeze_heap()
 
 
 def _raise_exit(signum: int, frame: Any) -> None:

@@ -98,8 +98,11 @@ def test_a_lab_dbc_is_tested_through_its_profile() -> None:
             "the tester's own commands paused" in r.measured)
 
 
-def _judged_periods(gaps_s: list[float]) -> tuple[dict, str]:
-    """The F2 results of one feedback message whose frames came at the given intervals."""
+def _judged_periods(gaps_s: list[float], *, on_host: bool = False,
+                    stall: tuple[float, float] | None = None) -> tuple[dict, str]:
+    """The F2 results of one feedback message whose frames came at the given intervals (from
+    t = 1 s), the devices on the tester's host or not, the tester itself woken ``stall[1]`` s late
+    at ``stall[0]`` (else 0.5 ms late throughout)."""
     import numpy as np
 
     from edtest.bench.profile import load_profile
@@ -111,10 +114,13 @@ def _judged_periods(gaps_s: list[float]) -> tuple[dict, str]:
     profile = load_profile()
     codec = profile.feedback[0]
     stamps = np.concatenate([[1.0], 1.0 + np.cumsum(gaps_s)])
+    ticks = [0.01 * k for k in range(int(stamps[-1] / 0.01) + 2)]
+    late = [stall[1] if stall is not None and abs(t - stall[0]) < 1e-9 else 0.0005 for t in ticks]
     trace = Trace(frames=[Frame(t, t, codec, codec.frame_id, codec.is_extended_id,
                                 codec.message.length, bytes(codec.message.length), None)
                           for t in stamps],
-                  phases={"listen": (0.0, 2.0)}, lateness_s=[0.0005])
+                  phases={"listen": (0.0, 2.0)}, lateness_s=late, lateness_at_s=ticks,
+                  devices_on_host=on_host)
     j = Judge(trace, profile, SPEC, {})
     judge_frames(j)
     return {(r.title, r.subject): r for r in j.results if r.clause == "F2"}, codec.name
@@ -168,3 +174,20 @@ def test_reaction_times_are_judged_at_bus_time_not_when_the_tester_read_the_fram
     stepped = _fault_trace(0.0, stamp_step_s=-1.0)
     assert [f.t_s == f.rx_s for f in stepped.frames][14:16] == [False, True]
     assert first_time(series(stepped.frames, "dyno_fault"), bool, 10.0) == pytest.approx(0.110, abs=1e-4)
+
+
+
+def test_a_dropout_while_the_host_stalled_the_tester_too_is_not_judged_on_the_virtual_bench() -> None:
+    gaps = [0.010] * 400 + [0.054] + [0.010] * 400  # one interval of 54 ms, from t = 5.0 s
+    by, name = _judged_periods(gaps, on_host=True, stall=(5.01, 0.040))
+    stalled = by[("jitter", name)]
+    assert not stalled.passed and not stalled.judged  # the host stopped devices and tester alike
+    assert "max 54.0 ms" in stalled.measured and "host overloaded" in stalled.measured
+    assert "40 ms late within each gap" in stalled.measured
+    # the tester on time: the devices paused on their own, a dropout (fails)
+    by, name = _judged_periods(gaps, on_host=True, stall=(5.01, 0.001))
+    assert not by[("jitter", name)].passed and by[("jitter", name)].judged
+    assert "host" not in by[("jitter", name)].measured
+    # devices on their own hardware: their frames' timing is theirs, whatever the tester's host did
+    by, name = _judged_periods(gaps, on_host=False, stall=(5.01, 0.040))
+    assert not by[("jitter", name)].passed and by[("jitter", name)].judged

@@ -129,3 +129,19 @@ def test_ctrl_c_reaches_the_parent_only_and_close_ends_a_writing_child(record, t
         os.waitpid(pid, os.WNOHANG)  # reaped
     with pytest.raises(DataFileError, match="closed before it was done"):
         job.hashes()
+
+
+@needs_fork
+def test_a_failed_fork_falls_back_to_threads_and_unfreezes_the_heap(record, tmp_path: Path,
+                                                                    monkeypatch) -> None:
+    import gc
+
+    def no_fork():
+        raise OSError(11, "Resource temporarily unavailable")
+
+    frozen = gc.get_freeze_count()
+    monkeypatch.setattr(os, "fork", no_fork)
+    job = start_data_files(record, tmp_path, IDENT, mode="process")
+    assert job.mode == "thread"
+    assert set(job.hashes()) == {"signals.parquet", "signals.mf4"}
+    assert gc.get_freeze_count() == frozen  # the parent's objects are collectable again
