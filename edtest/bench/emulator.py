@@ -30,6 +30,7 @@ Command line (dry runs against a real controller, Ctrl-C to stop)::
 
 from __future__ import annotations
 
+import collections
 import math
 import threading
 import time
@@ -63,6 +64,9 @@ from edtest.vectors import (
 
 #: Real time: how much missed plant time a late wake-up catches up at once, s.
 MAX_CATCHUP_S = 0.5
+
+#: A real-time tick woken up later than this is noted in ``BenchEmulator.late_wakeups``, s.
+LATE_WAKEUP_S = 0.002
 _NO_KINDS: frozenset[str] = frozenset()  # the injections of a run without any
 FAULT_RESET_S = 1.0  # docs/can.md D6: idle commanded this long in valid frames clears a fault
 
@@ -129,6 +133,11 @@ class BenchEmulator:
         self._jitter = JitterSource(setup.delays.seed)
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
+        #: (deadline, lateness) of every real-time tick this thread woke up for more than
+        #: LATE_WAKEUP_S late (perf_counter, s): the host not scheduling it, not the devices
+        #: choosing to be silent (the conformance test reads it, edtest.conformance)
+        self.late_wakeups: collections.deque[tuple[float, float]] = collections.deque(
+            maxlen=10_000)
         self.frames_rx = self.frames_tx = 0
 
     @property
@@ -168,7 +177,10 @@ class BenchEmulator:
             # Woken late (a loaded machine): the plant catches up the ticks it missed, so that
             # plant time stays on the wall clock (a real shaft does not slow down when the
             # emulator's thread is not scheduled); beyond MAX_CATCHUP_S it re-anchors instead.
-            behind = int((time.perf_counter() - (t0 + k * self.dt_s)) / self.dt_s)
+            late = time.perf_counter() - (t0 + k * self.dt_s)
+            if late > LATE_WAKEUP_S:
+                self.late_wakeups.append((t0 + k * self.dt_s, late))
+            behind = int(late / self.dt_s)
             catch_up = min(behind, int(MAX_CATCHUP_S / self.dt_s))
             if behind > catch_up:
                 t0 += (behind - catch_up) * self.dt_s

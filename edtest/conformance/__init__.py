@@ -98,7 +98,9 @@ class ConformanceReport:
 
 def run_conformance(bus: can.BusABC, profile: BenchProfile | None = None, *, bench: str = "",
                     setup: TestSetup | None = None, speed_rpm: float = 300.0, torque_nm: float = 50.0,
-                    spec: Spec = SPEC, devices_on_host: bool = False) -> ConformanceReport:
+                    spec: Spec = SPEC, devices_on_host: bool = False,
+                    device_late: Callable[[], list[tuple[float, float]]] | None = None
+                    ) -> ConformanceReport:
     """Drive the sequence on ``bus`` and judge it (the bus is not closed here).
 
     Parameters
@@ -115,6 +117,9 @@ def run_conformance(bus: can.BusABC, profile: BenchProfile | None = None, *, ben
     devices_on_host
         The devices run on this host (the virtual bench): a stall of the host stalls them too,
         so a frame gap during which the tester itself was stalled as long is not judged (F2).
+    device_late
+        For devices on this host that note their own late wake-ups: the (deadline, lateness) of
+        each, perf_counter s (``BenchEmulator.late_wakeups``); a gap they explain is not judged.
     """
     import time
 
@@ -129,6 +134,7 @@ def run_conformance(bus: can.BusABC, profile: BenchProfile | None = None, *, ben
     with frozen_heap(collect=False):  # no collector pass inside the timed 15 s sequence
         trace = drive(bus, profile, phases, dt_s=min(c.cycle_time_s for c in profile.commands))
     trace.devices_on_host = devices_on_host
+    trace.device_late_s = list(device_late()) if device_late is not None else []
     cmd = {"ocv_v": ocv, "resistance_ohm": r, "speed_rpm": speed_rpm, "torque_nm": torque_nm, "ramp_rate": ramp}
     results = judge(trace, profile, cmd, spec)
     return ConformanceReport(bench or "bus", profile.name, results,
@@ -169,8 +175,10 @@ def conformance_of_spec(spec_text: str, profile: BenchProfile | str | Path | Non
     device_set.start()
     bus = open_bus(f"virtual:{channel}")
     try:
+        late = getattr(device_set, "late_wakeups", None)
         return run_conformance(bus, prof, bench=f"virtual ({type(device_set).__name__})",
-                               devices_on_host=True, **kwargs)
+                               devices_on_host=True,
+                               device_late=None if late is None else (lambda: list(late)), **kwargs)
     finally:
         bus.shutdown()
         device_set.close()

@@ -65,7 +65,7 @@ def judge_frames(j: Judge) -> None:
         stall = _host_stall(j, timed, gaps, sp.period_max_factor * cycle, cycle)
         if judged and p99_ok and stall is not None:  # every dropout fell in a stall of the host
             judged = False
-            why = (f" (host overloaded: the tester itself woke up {stall * 1e3:.0f} ms late within each gap "
+            why = (f" (host overloaded: {stall[1]} woke up {stall[0] * 1e3:.0f} ms late within each gap "
                    "above the limit, and the devices run on this host)")
         j.add(
             "F2",
@@ -100,10 +100,12 @@ def judge_frames(j: Judge) -> None:
             )
 
 
-def _host_stall(j: Judge, timed: list, gaps: np.ndarray, limit_s: float, cycle_s: float) -> float | None:
-    """For devices on the tester's host: the longest stall of the tester itself (s) if each gap
-    between the frames ``timed`` longer than ``limit_s`` holds one of at least half its excess over a period
-    (the host stopped both), else None (also when the devices are elsewhere: their frames'
+def _host_stall(j: Judge, timed: list, gaps: np.ndarray, limit_s: float,
+                cycle_s: float) -> tuple[float, str] | None:
+    """For devices on the tester's host: the longest stall of a thread of this host (s, and
+    whose) if each gap between the frames ``timed`` longer than ``limit_s`` holds a late wake-up
+    of the tester or of the devices' own thread of at least half its excess over a period (the
+    host did not run them), else None (also when the devices are elsewhere: their frames'
     timing is theirs, whatever the tester's host did)."""
     if not j.trace.devices_on_host or len(timed) != gaps.size + 1:
         return None
@@ -113,7 +115,7 @@ def _host_stall(j: Judge, timed: list, gaps: np.ndarray, limit_s: float, cycle_s
     stalls = []
     for i in over:
         stall = j.trace.stall_within(timed[i].t_s, timed[i + 1].t_s)
-        if stall < 0.5 * (gaps[i] - cycle_s):
+        if stall[0] < 0.5 * (gaps[i] - cycle_s):
             return None
         stalls.append(stall)
     return max(stalls)

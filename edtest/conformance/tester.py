@@ -75,18 +75,26 @@ class Trace:
     lateness_at_s: list[float] = field(default_factory=list)  # each tick's deadline (perf_counter)
     max_send_gap_s: float = 0.0  # the longest pause of the tester's own commands (not silences)
     devices_on_host: bool = False  # the devices run on the tester's host (the virtual bench)
+    device_late_s: list[tuple[float, float]] = field(default_factory=list)  # (deadline, lateness)
+    # of the on-host devices' own late wake-ups (perf_counter, s), where they report them
 
     def host_lateness_p99_s(self) -> float:
         """How late the tester itself woke up (p99, s): the host's scheduling, which a timing
         measurement on it cannot be better than."""
         return float(np.percentile(self.lateness_s, 99)) if self.lateness_s else 0.0
 
-    def stall_within(self, t0_s: float, t1_s: float) -> float:
-        """The longest the tester itself woke up late in a tick that fell due between ``t0_s``
-        and ``t1_s`` (tester clock), s (0 if none): how long the host stalled it then."""
-        late = [x for t, x in zip(self.lateness_at_s, self.lateness_s, strict=True)
-                if t0_s <= t < t1_s]
-        return max(late, default=0.0)
+    def stall_within(self, t0_s: float, t1_s: float) -> tuple[float, str]:
+        """The longest a thread on this host woke up late for a tick that fell due between
+        ``t0_s`` and ``t1_s`` (tester clock), s, and whose thread it was (``"the tester
+        itself"`` or ``"the devices' own thread"``); ``(0.0, "")`` if none: how long the host
+        stalled it then."""
+        tester = [x for t, x in zip(self.lateness_at_s, self.lateness_s, strict=True)
+                  if t0_s <= t < t1_s]
+        devices = [x for t, x in self.device_late_s if t0_s <= t < t1_s]
+        late_t, late_d = max(tester, default=0.0), max(devices, default=0.0)
+        if max(late_t, late_d) <= 0.0:
+            return 0.0, ""
+        return (late_t, "the tester itself") if late_t >= late_d else (late_d, "the devices' own thread")
 
     def in_phase(self, name: str, *, after_s: float = 0.0) -> list[Frame]:
         """The frames of a phase (from ``after_s`` into it)."""

@@ -152,6 +152,7 @@ def test_a_battery_simulator_that_never_turns_on_is_named() -> None:
     assert "battery simulator did not report its output on within 2 s of BatteryEmulation" in record.stop.message
 
 
+@pytest.mark.slow  # real time: the wait, then the safe stop of a silent bench escalates (10 s)
 def test_the_start_up_wait_is_the_profiles() -> None:
     prof = replace(load_profile(), startup=Startup(wait_s=0.3, bsim_ready_s=2.0))
     bench = CanBench(open_bus("virtual:nobody-here-startup"), SETUP, prof, identity=BenchIdentity("virtual", "empty"))

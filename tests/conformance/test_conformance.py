@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from edtest.bench.profile import load_profile
 from edtest.cli import main
 from edtest.conformance import conformance_of_spec
 
@@ -99,10 +100,12 @@ def test_a_lab_dbc_is_tested_through_its_profile() -> None:
 
 
 def _judged_periods(gaps_s: list[float], *, on_host: bool = False,
-                    stall: tuple[float, float] | None = None) -> tuple[dict, str]:
+                    stall: tuple[float, float] | None = None,
+                    device_late: list[tuple[float, float]] = ()) -> tuple[dict, str]:
     """The F2 results of one feedback message whose frames came at the given intervals (from
     t = 1 s), the devices on the tester's host or not, the tester itself woken ``stall[1]`` s late
-    at ``stall[0]`` (else 0.5 ms late throughout)."""
+    at ``stall[0]`` (else 0.5 ms late throughout), the devices' own late wake-ups
+    ``device_late`` ((deadline, lateness), s)."""
     import numpy as np
 
     from edtest.bench.profile import load_profile
@@ -120,7 +123,7 @@ def _judged_periods(gaps_s: list[float], *, on_host: bool = False,
                                 codec.message.length, bytes(codec.message.length), None)
                           for t in stamps],
                   phases={"listen": (0.0, 2.0)}, lateness_s=late, lateness_at_s=ticks,
-                  devices_on_host=on_host)
+                  devices_on_host=on_host, device_late_s=list(device_late))
     j = Judge(trace, profile, SPEC, {})
     judge_frames(j)
     return {(r.title, r.subject): r for r in j.results if r.clause == "F2"}, codec.name
@@ -188,6 +191,40 @@ def test_a_dropout_while_the_host_stalled_the_tester_too_is_not_judged_on_the_vi
     by, name = _judged_periods(gaps, on_host=True, stall=(5.01, 0.001))
     assert not by[("jitter", name)].passed and by[("jitter", name)].judged
     assert "host" not in by[("jitter", name)].measured
+    # the devices' own thread (the shipped emulator notes its late wake-ups) not run by the host
+    by, name = _judged_periods(gaps, on_host=True, device_late=[(5.01, 0.044)])
+    assert not by[("jitter", name)].judged
+    assert "the devices' own thread woke up 44 ms late" in by[("jitter", name)].measured
     # devices on their own hardware: their frames' timing is theirs, whatever the tester's host did
-    by, name = _judged_periods(gaps, on_host=False, stall=(5.01, 0.040))
+    by, name = _judged_periods(gaps, on_host=False, stall=(5.01, 0.040),
+                               device_late=[(5.01, 0.044)])
     assert not by[("jitter", name)].passed and by[("jitter", name)].judged
+
+
+def test_the_emulator_notes_the_ticks_it_woke_up_late_for() -> None:
+    import threading
+    import time
+
+    from edtest.bench.emulator import LATE_WAKEUP_S, BenchEmulator
+    from edtest.bench.factory import open_bus
+    from edtest.params import TestSetup
+
+    emulator = BenchEmulator(TestSetup(), open_bus("virtual:late-wakeups"), load_profile())
+    real_sleep = time.sleep
+    calls = {"n": 0}
+
+    def sleep(s: float) -> None:  # the host does not run the thread for 60 ms once
+        calls["n"] += 1
+        real_sleep(s + (0.060 if calls["n"] == 20 else 0.0))
+
+    stop = threading.Event()
+    threading.Timer(0.5, stop.set).start()
+    time.sleep, t0 = sleep, time.perf_counter()
+    try:
+        emulator.run(stop)
+    finally:
+        time.sleep = real_sleep
+        emulator.bus.shutdown()
+    late = [(t - t0, x) for t, x in emulator.late_wakeups]
+    assert any(0.15 <= t <= 0.30 and 0.055 <= x <= 0.2 for t, x in late), late
+    assert all(x > LATE_WAKEUP_S for _, x in late)
