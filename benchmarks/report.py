@@ -9,7 +9,7 @@ channels for the CCBC bus), then, as the session does, starts the data files whe
 ended (``edtest.report.folder.start_run_data_files``: signals.parquet and signals.mf4, in a
 child process), computes the metrics and checks (with the comparison cycle without preview) and
 times ``edtest.report.write_run_folder``; ``--data-files-in-report`` starts the data files
-inside ``write_run_folder`` instead (as ``edtest report RUN_DIR`` does), ``--synthetic`` builds
+inside ``write_run_folder`` instead (as for a caller that hands no job in), ``--synthetic`` builds
 a record of the same size from the CCBC trace instead of running. Prints the page count, the
 time of each step (summary.json ``report.timing_s``) and when each data file was done (the
 HTML and the PDF show their hashes, so they follow the last one), the render time (wall and

@@ -190,17 +190,25 @@ def report_folder(folder: Path, *, pdf: bool = True) -> tuple[Path, RunRecord, l
     from edtest.malloc import return_large_frees
     from edtest.metrics.core import compute_metrics
     from edtest.report import write_run_folder
+    from edtest.report.folder import start_run_data_files
     from edtest.session import _segment_weighting
 
     return_large_frees()  # as a run's session: freed arrays leave the resident set
     folder = Path(folder)
     plan, record = record_from_folder(folder, as_run=True)
     head = _start_entry(folder, jr.read_journal(folder))
-    metrics = compute_metrics(record, **_segment_weighting(record.setup.cycle,
-                                                           plan.cycle.vehicle_class))
-    results = run_checks(plan, record, metrics)
+    # as the session does: the data files are written beside the metrics, checks and figures
+    data_files = start_run_data_files(record, folder, plan_path=plan.path,
+                                      plan_text=head["plan_text"])
+    try:
+        metrics = compute_metrics(record, **_segment_weighting(record.setup.cycle,
+                                                               plan.cycle.vehicle_class))
+        results = run_checks(plan, record, metrics)
+    except BaseException:
+        data_files.close()
+        raise
     write_run_folder(record, metrics, results, plan_path=plan.path, plan_text=head["plan_text"],
-                     out_root=folder.parent, name=folder.name, pdf=pdf)
+                     out_root=folder.parent, name=folder.name, pdf=pdf, data_files=data_files)
     finished(folder, record)
     return folder, record, results
 

@@ -203,3 +203,23 @@ def test_a_failing_stream_writer_never_stalls_or_breaks_the_run(tmp_path, monkey
     for _ in range(50):  # far more than MAX_PENDING_BYTES: rows() must not block on a dead writer
         s.rows(np.zeros((600, 20)))
     assert "No space left" in close_stream(s)
+
+
+@pytest.mark.slow
+def test_edtest_report_starts_the_data_files_before_the_metrics(runs, tmp_path, monkeypatch):
+    import edtest.metrics.core as metrics_core
+    import edtest.report.folder as report_folder_module
+
+    _, _, _, copy = runs
+    folder = tmp_path / "again"
+    shutil.copytree(copy, folder)
+    order: list[str] = []
+    start, compute = report_folder_module.start_run_data_files, metrics_core.compute_metrics
+    monkeypatch.setattr(report_folder_module, "start_run_data_files",
+                        lambda *a, **k: order.append("data files") or start(*a, **k))
+    monkeypatch.setattr(metrics_core, "compute_metrics",
+                        lambda *a, **k: order.append("metrics") or compute(*a, **k))
+    folder_out, _, _ = report_folder(folder, pdf=False)
+    assert order == ["data files", "metrics"]
+    summary = json.loads((folder_out / "summary.json").read_text())
+    assert {f["name"] for f in summary["files"]} >= {"signals.mf4", "signals.parquet"}
